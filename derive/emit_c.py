@@ -1,0 +1,251 @@
+# SPDX-License-Identifier: MIT
+"""Lower the element kernels to C: CSE, a printer without pow(), one file per variant."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+from sympy.printing.c import C99CodePrinter
+from sympy.printing.precedence import PRECEDENCE
+
+from . import kinematics as kin
+from . import lagrange, shape
+from .params import PARAMS
+
+KERNEL_SLOTS = ("residual", "jac_q", "jac_qd", "jac_qdd", "jac_u", "elastic_force",
+                "elastic_tangent", "flow_stiffness", "base_inertia")
+ARGS = ("out", "q", "qd", "qdd", "ref", "p", "t", "rule")
+
+
+def c_names() -> dict[sp.Symbol, str]:
+    """Symbol -> C expression for every kernel input."""
+    names: dict[sp.Symbol, str] = {}
+    for i in range(8):
+        names[kin.q[i]] = f"q[{i}]"
+        names[kin.qd[i]] = f"qd[{i}]"
+        names[kin.qdd[i]] = f"qdd[{i}]"
+        names[kin.q0[i]] = f"ref[{i}]"
+    for prm in PARAMS:
+        names[prm.symbol] = prm.name  # bound to a local const from p[AP_P_...]
+    return names
+
+
+class KernelPrinter(C99CodePrinter):
+    """C99 printer that writes integer and half-integer powers as products and sqrt."""
+
+    def __init__(self, names: dict[sp.Symbol, str]):
+        super().__init__()
+        self._names = names
+
+    def _print_Symbol(self, expr):  # noqa: N802 (SymPy's naming)
+        return self._names.get(expr, super()._print_Symbol(expr))
+
+    def _print_Pow(self, expr):  # noqa: N802
+        base, e = expr.base, expr.exp
+        b = self.parenthesize(base, PRECEDENCE["Mul"])
+        if e.is_Integer and 1 <= abs(int(e)) <= 8:
+            n = abs(int(e))
+            prod = b if n == 1 else "(" + "*".join([b] * n) + ")"
+            return prod if e > 0 else f"(1.0/{prod})"
+        if e.is_Rational and e.q == 2 and abs(e.p) <= 9:
+            k = (abs(e.p) - 1) // 2
+            prod = "*".join([f"sqrt({self._print(base)})"] + [b] * k)
+            prod = prod if k == 0 else f"({prod})"
+            return prod if e > 0 else f"(1.0/{prod})"
+        return super()._print_Pow(expr)
+
+
+@dataclass(frozen=True)
+class LoweredKernel:
+    """C text of one kernel and its operation counts."""
+
+    name: str
+    code: str
+    ops_before: int
+    ops_after: int
+    outputs: int
+
+
+def _used(symbols_in_code: set[sp.Symbol], defs: list[tuple[sp.Symbol, sp.Expr]]):
+    """Definitions needed (transitively) by the given symbols, in definition order."""
+    need = set(symbols_in_code)
+    chosen = []
+    for sym, expr in reversed(defs):
+        if sym in need:
+            chosen.append((sym, expr))
+            need |= expr.free_symbols
+    return list(reversed(chosen)), need
+
+
+def _cse_block(exprs: list[sp.Expr], printer: KernelPrinter, prefix: str):
+    """CSE a list of expressions; return (assignment lines, reduced exprs, ops after)."""
+    reps, reduced = sp.cse(exprs, symbols=sp.numbered_symbols(prefix), order="canonical")
+    lines = [f"const double {s} = {printer.doprint(e)};" for s, e in reps]
+    ops = sum(sp.count_ops(e) for _, e in reps) + sum(sp.count_ops(e) for e in reduced)
+    return lines, reduced, ops, reps
+
+
+def lower(variant: lagrange.Variant, k: lagrange.KernelExpr) -> LoweredKernel:
+    """One kernel to a C function: zero out, loop over the rule, add the boundary terms."""
+    names = c_names()
+    printer = KernelPrinter(names)
+    cols = k.interior.cols
+    flat = [(i, j) for i in range(k.interior.rows) for j in range(cols)]
+    inner = [(i * cols + j, k.interior[i, j]) for i, j in flat if k.interior[i, j] != 0]
+    bound = [(i * cols + j, k.end[i, j] + k.start[i, j]) for i, j in flat
+             if (k.end[i, j] + k.start[i, j]) != 0]
+    ops_before = sum(sp.count_ops(e) for _, e in inner + bound)
+
+    body: list[str] = []
+    ops_after = 0
+    param_syms: set[sp.Symbol] = set()
+    if inner:
+        lines, reduced, ops, reps = _cse_block([e for _, e in inner], printer, "t")
+        ops_after += ops
+        free = set().union(*(e.free_symbols for e in reduced), *(e.free_symbols for _, e in reps))
+        point_defs = lagrange.REFERENCE_DEFINITIONS + lagrange.POINT_DEFINITIONS
+        points, need = _used(free, point_defs)
+        shapes = _shape_lines(need, printer)
+        param_syms |= need
+        body.append("for (int g = 0; g < rule->n; ++g) {")
+        body.append("    const double xi = rule->x[g];")
+        body.append("    const double wl = rule->w[g] * l;")
+        body += ["    " + s for s in shapes]
+        body += [f"    const double {printer.doprint(s)} = {printer.doprint(e)};" for s, e in points]
+        body += ["    " + s for s in lines]
+        body += [f"    out[{idx}] += wl * ({printer.doprint(e)});" for (idx, _), e in
+                 zip(inner, reduced)]
+        body.append("}")
+    if bound:
+        lines, reduced, ops, reps = _cse_block([e for _, e in bound], printer, "b")
+        ops_after += ops
+        for _, e in bound:
+            param_syms |= e.free_symbols
+        body.append("/* outflow terms, eq. (A.7): a = +1 at x = l, a = -1 at x = 0 */")
+        body += lines
+        body += [f"out[{idx}] += {printer.doprint(e)};" for (idx, _), e in zip(bound, reduced)]
+
+    used_args = {a for a in ARGS if any(f"{a}[" in s or f"{a}->" in s for s in body)}
+    needs_l = any("wl" in s or "l" in _words(s) for s in body)
+    if needs_l:
+        used_args.add("ref")
+    params = [p for p in PARAMS if p.symbol in param_syms]
+    if params:
+        used_args.add("p")
+    if any(kin.t in e.free_symbols for _, e in inner + bound):
+        used_args.add("t")
+    head = [f"/* {k.name}: {k.doc}; eq. {k.eq}. out[{k.size}]"
+            + (", row-major: out[8*i + j] = d r_i / d y_j */" if cols > 1 else " */")]
+    sig = (f"void ap_{variant.name}_{k.name}(double *restrict out, const double *restrict q, "
+           "const double *restrict qd,\n    const double *restrict qdd, const double *restrict "
+           "ref, const double *restrict p, double t,\n    const ap_rule *restrict rule)")
+    pro = [f"(void){a};" for a in ARGS[1:] if a not in used_args]
+    if needs_l:
+        pro.append("const double l = ref[8];")
+    pro += [f"const double {p.name} = p[{p.c_enum}];" for p in params]
+    pro.append(f"for (int i = 0; i < {k.size}; ++i) out[i] = 0.0;")
+    text = "\n".join(head + [sig, "{"] + ["    " + s for s in pro + body] + ["}"]) + "\n"
+    return LoweredKernel(k.name, text, int(ops_before), int(ops_after), len(inner) + len(bound))
+
+
+def _words(s: str) -> set[str]:
+    import re
+
+    return set(re.findall(r"[A-Za-z_][A-Za-z_0-9]*", s))
+
+
+def _shape_lines(need: set[sp.Symbol], printer: KernelPrinter) -> list[str]:
+    groups = ((kin.N, shape.hermite()), (kin.dN, shape.hermite_dx(1)), (kin.ddN, shape.hermite_dx(2)))
+    names = {shape.xi: "xi", shape.l: "l"}
+    p = KernelPrinter(names)
+    lines = []
+    for syms, polys in groups:
+        for s, f in zip(syms, polys):
+            if s in need:
+                lines.append(f"const double {s} = {p.doprint(sp.horner(f, wrt=shape.xi))};")
+    del printer
+    return lines
+
+
+def variant_file(variant: lagrange.Variant, banner: str, derive_hash: str):
+    """Text of generated/ap_<variant>.c and the lowered kernels."""
+    lowered = [lower(variant, k) for k in lagrange.kernels(variant)]
+    have = {k.name for k in lowered}
+    parts = [banner, f'/* Element kernels, variant "{variant.name}": reference '
+             f'{"curved" if variant.curved else "straight (g0 = 1, kappa0 = 0)"}, '
+             f'{"with flow" if variant.flow else "no flow (u = 0)"}, '
+             f'{"base excitation" if variant.base else "no excitation"}. */',
+             '#include <math.h>', '#include <stddef.h>', '#include "ancfpipe_kernels.h"', ""]
+    parts += [k.code for k in lowered]
+    slots = ",\n".join(f"    .{s} = {'ap_' + variant.name + '_' + s if s in have else 'NULL'}"
+                       for s in KERNEL_SLOTS)
+    parts.append(
+        f"const ap_variant ap_{variant.name} = {{\n    .name = \"{variant.name}\",\n"
+        f"    .curved = {int(variant.curved)}, .flow = {int(variant.flow)}, "
+        f".base = {int(variant.base)},\n{slots},\n    .derive_hash = \"{derive_hash}\",\n}};\n")
+    return "\n".join(parts), lowered
+
+
+def header(banner: str) -> str:
+    """Text of generated/ancfpipe_kernels.h: the contract between generated C and runtime."""
+    enum = "\n".join(f"    {p.c_enum} = {i}, /* {p.meaning} */" for i, p in enumerate(PARAMS))
+    slots = "\n".join(f"    ap_kernel *{s};" for s in KERNEL_SLOTS)
+    externs = "\n".join(f"extern const ap_variant ap_{v.name};" for v in lagrange.VARIANTS)
+    return f"""{banner}
+/* The contract between the generated element kernels and the ancfpipe runtime.
+
+   One element: 2 nodes, 8 coordinates y = [x_a, y_a, x_a', y_a', x_b, y_b, x_b', y_b']
+   (position and slope d r/d x of each node). Every kernel has the same signature:
+
+     out   result, overwritten: 8 values, or 64 row-major (out[8*i + j] = d r_i / d y_j)
+     q     coordinates (8), qd their rates (8), qdd their accelerations (8)
+     ref   the element's reference: q0 (8, the stress-free coordinates) then l (ref[8])
+     p     parameters, slots AP_P_* below (dimensionless, eq. 4)
+     t     dimensionless time tau
+     rule  quadrature on [0, 1]: n points x[] and weights w[] (sum w = 1)
+
+   Residual convention: r = M qdd + C qd + K q + N(q) - Q (the left side of eq. 2), so
+   jac_qdd = M, jac_qd = C and jac_q = K + K_T(q). A NULL slot means the term is
+   identically zero in that variant. Integrals are over reference arc length,
+   ds0 = |r0'| dx (generated/DERIVATION.md). */
+#ifndef ANCFPIPE_KERNELS_H
+#define ANCFPIPE_KERNELS_H
+
+enum {{
+{enum}
+    AP_NPARAM = {len(PARAMS)}
+}};
+enum {{ AP_NDOF = 8, AP_NREF = 9 }};
+
+typedef struct ap_rule {{
+    int n;
+    const double *x;
+    const double *w;
+}} ap_rule;
+
+typedef void ap_kernel(double *restrict out, const double *restrict q, const double *restrict qd,
+                       const double *restrict qdd, const double *restrict ref,
+                       const double *restrict p, double t, const ap_rule *restrict rule);
+
+typedef struct ap_variant {{
+    const char *name;
+    int curved, flow, base;
+{slots}
+    const char *derive_hash;
+}} ap_variant;
+
+{externs}
+
+#define AP_NVARIANTS {len(lagrange.VARIANTS)}
+extern const ap_variant *const ap_variants[AP_NVARIANTS];
+
+#endif
+"""
+
+
+def registry(banner: str) -> str:
+    """Text of generated/ap_registry.c: all variants in one table."""
+    rows = ",\n".join(f"    &ap_{v.name}" for v in lagrange.VARIANTS)
+    return (f'{banner}\n#include <stddef.h>\n#include "ancfpipe_kernels.h"\n\n'
+            f"const ap_variant *const ap_variants[AP_NVARIANTS] = {{\n{rows},\n}};\n")

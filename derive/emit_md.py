@@ -1,0 +1,135 @@
+# SPDX-License-Identifier: MIT
+"""generated/DERIVATION.md: the audit trail of every derived term, in LaTeX."""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from . import energies, lagrange, shape
+from . import kinematics as kin
+from .params import OTHER_SYMBOLS, PARAMS
+
+
+def _tex(e) -> str:
+    return sp.latex(e, mul_symbol=None)
+
+
+def _block_form(vec: sp.Matrix) -> str:
+    """Write an 8-vector  f  as  S^T f_N + S'^T f_dN + S''^T f_ddN  (exact, from node a)."""
+    parts = []
+    for syms, label in ((kin.N, r"\mathbf{S}^T"), (kin.dN, r"\mathbf{S}'^T"),
+                        (kin.ddN, r"\mathbf{S}''^T")):
+        comp = sp.Matrix([sp.diff(vec[c], syms[0]) for c in range(2)])
+        if comp != sp.zeros(2, 1):
+            parts.append(label + _tex(comp.applyfunc(sp.factor_terms)))
+    return " + ".join(parts) if parts else "0"
+
+
+def _boundary_form(vec: sp.Matrix) -> str:
+    nz = [(i, e) for i, e in enumerate(vec) if e != 0]
+    return ", ".join(f"$y_{{{i}}}$: ${_tex(e)}$" for i, e in nz) if nz else "0"
+
+
+DEVIATIONS = (
+    ("Bending term of (A.10) has no factor 1/2: Q = -dU_el/dq with U_el of (A.8).",
+     "tests/unit/test_kernels.py::test_bending_force_is_gradient_of_energy; "
+     "tests/integration/test_benchmarks.py (straight cantilever u_cr)"),
+    ("Curvature is signed, kappa = (r' x r'')_z/|r'|^3, as eq. (3) uses; (A.9) prints |.|.",
+     "tests/unit/test_kernels.py::test_curvature_sign"),
+    ("Time scale tau = sqrt(EI/(M+m)) t / L^2 (eq. 4 prints /L); the factors L on the "
+     "boundary terms of eq. (3) drop out likewise.", "tests/unit/test_units.py"),
+    ("Base-excitation velocity term: -dT/dq gives S'^T (fluid moves along the tangent), not "
+     "S^T/sqrt(g0) as eq. (3) prints; with S'^T it cancels the outflow term exactly, so the "
+     "w_b_dot terms vanish identically and only the inertial load M_b w_b_ddot remains.",
+     "derive asserts the cancellation; tests/derive/test_eq3.py::test_base_velocity_terms_cancel"),
+    ("Integrals over reference arc length ds0 = sqrt(g0) dx (eq. 3 integrates over dx). "
+     "Changes M and the u^2 term on curved elements by O(g0 - 1) and makes the cancellation "
+     "above exact on curved elements.", "tests/derive/test_eq3.py"),
+    ("Outflow mass flux is beta U (A.7: da.(v_F - v_P) = a A_F U), the fluid's reference-"
+     "length flux; the fourth term of eq. (1) vanishes since v_F - v_P is independent of "
+     "q_dot.", "derive asserts it"),
+)
+
+
+def derivation_md(banner: str, counts: dict) -> str:
+    """The Markdown text."""
+    g = lagrange.derive_terms(lagrange.GENERAL)
+    ref = lagrange.GENERAL.reference
+    out = [f"<!-- {banner[3:-3].strip()} -->", "", "# Derivation of the ancfpipe element", "",
+           "Planar gradient-deficient ANCF pipe element (2 nodes, 8 coordinates), curved "
+           "reference (Sugiyama et al. 2010), fluid velocity along the deformed axis and the "
+           "extended Lagrange equations for non-material volumes (Irschik and Holl 2002), "
+           "after Zhou et al., Nonlinear Dyn. 2021. Everything below is printed by "
+           "`derive/emit_md.py` from the same SymPy objects that `derive/emit_c.py` lowers "
+           "to C.", "", "## Parameters (dimensionless, eq. 4)", "",
+           "| slot | symbol | unit | meaning | eq. |", "|---|---|---|---|---|"]
+    out += [f"| `{p.c_enum}` | ${p.latex}$ | {p.unit} | {p.meaning} | {p.eq} |" for p in PARAMS]
+    out += ["", "| symbol | meaning |", "|---|---|"]
+    out += [f"| ${tex}$ | {meaning} |" for _, tex, meaning in OTHER_SYMBOLS]
+    out += ["", "## Shape functions", "",
+            r"$\mathbf{r}(x) = \mathbf{S}(x)\,\mathbf{q}$, "
+            r"$\mathbf{S} = [N_1\mathbf{I}, N_2\mathbf{I}, N_3\mathbf{I}, N_4\mathbf{I}]$, "
+            r"$\xi = x/l$:", ""]
+    out += [f"- $N_{a + 1} = {_tex(n)}$" for a, n in enumerate(shape.hermite())]
+    out += ["", "Coordinates $\\mathbf{q} = [x_a, y_a, x_a', y_a', x_b, y_b, x_b', y_b']$; "
+            "reference nodes lie on the exact centre line with unit tangents, and $l$ is the "
+            "element's reference arc length.", "",
+            "## Kinematics (A.4, A.9)", "",
+            f"- $g_0 = {_tex(ref.g0)}$, $ds_0 = \\sqrt{{g_0}}\\,dx$",
+            f"- $\\varepsilon = {_tex(kin.green_strain(kin.rp, sp.Symbol('g_0')))}$",
+            f"- $\\kappa = {_tex(kin.signed_curvature(kin.rp, kin.rpp))}$ (signed), "
+            f"$\\kappa_0 = {_tex(ref.kappa0)}$", "",
+            "Point quantities: $r' = S'q$ (`rpx, rpy`), $r'' = S''q$ (`rppx, rppy`), "
+            "$v = S\\dot q$ (`vx, vy`), $\\dot r' = S'\\dot q$ (`rpdx, rpdy`), "
+            "$a = S\\ddot q$ (`ax, ay`), $r_0' = S'q_0$, $r_0'' = S''q_0$; base velocity "
+            "$\\dot w_b$ (`wbdx, wbdy`) and acceleration $\\ddot w_b$ (`wbddx, wbddy`).", "",
+            "## Energies per unit reference length (A.5, A.6, A.8)", "",
+            f"- $\\hat T = {_tex(g.T)}$",
+            f"- $\\hat T' = {_tex(g.T_fluid)}$ (per unit fluid mass), $U = u/\\sqrt\\beta$",
+            f"- $\\hat U_{{el}} = {_tex(g.U_el)}$", "",
+            "## Terms of eq. (1), per unit x (integrate over $0 \\le x \\le l$)", "",
+            "Each 8-vector is written as $S^T f_N + S'^T f_{N'} + S''^T f_{N''}$.", ""]
+    for name, vec in (("inertia_rate: $\\sqrt{g_0}\\,\\frac{d}{dt}\\frac{\\partial \\hat T}"
+                       "{\\partial \\dot q}$", g.inertia_rate),
+                      ("inertia_gradient: $\\sqrt{g_0}\\,\\frac{\\partial \\hat T}{\\partial q}$",
+                       g.inertia_gradient),
+                      ("elastic_force: $\\frac{\\partial (\\sqrt{g_0}\\hat U_{el})}{\\partial q}"
+                       " = -Q$ (A.10, no factor 1/2)", g.elastic_force)):
+        out += [f"### {name}", "", f"$$ {_block_form(vec)} $$", ""]
+    out += ["### outflow_momentum (A.7), nonzero entries", "",
+            f"- at $x = l$ ($a = +1$): {_boundary_form(g.outflow_momentum_end)}",
+            f"- at $x = 0$ ($a = -1$): {_boundary_form(g.outflow_momentum_start)}", "",
+            "At interior nodes the end term of one element cancels the start term of the "
+            "next on assembly; only the free (downstream) end keeps it. At a supported end it "
+            "acts on fixed coordinates only.", "",
+            "### outflow_energy (4th term of eq. 1)", "",
+            f"$\\partial(v_F - v_P)/\\partial\\dot q$ = {_tex(g.outflow_energy)}: "
+            "the term vanishes.", "",
+            "### Base velocity terms", "",
+            "$\\int_0^l (\\text{all } \\dot w_b \\text{ terms}) dx + [\\dots]_0^l$ = "
+            f"${_tex(g.base_velocity_residue.T)}^T$ (exact, for every reference shape): "
+            "a uniform frame velocity does not load the pipe. The kernels keep only the "
+            "inertial load $\\int S^T \\sqrt{g_0}\\,dx\\;\\ddot w_b$ with "
+            "$w_b = d_0 \\sin(\\omega t)\\,e$.", "",
+            "## Deviations from the printed paper", "", "| deviation | pinned by |", "|---|---|"]
+    out += [f"| {d} | {t} |" for d, t in DEVIATIONS]
+    out += ["", "## Integration measure and quadrature", "",
+            "Densities are per unit reference arc length and integrated over "
+            "$ds_0 = \\sqrt{g_0}\\,dx$: mass and stiffness are per unit length of the "
+            "undeformed pipe, and the base-velocity cancellation is exact on curved elements. "
+            "Quadrature is Gauss-Legendre with the points and weights passed at run time "
+            "(`ap_rule`), so the order changes without regenerating; the runtime default is 5 "
+            "points (tests/unit/test_quadrature.py shows convergence).", "",
+            "## Kernels", "",
+            "Signature and conventions: `generated/ancfpipe_kernels.h`. Inputs: "
+            "`q[8]`, `qd[8]`, `qdd[8]` = $[x_a, y_a, x_a', y_a', x_b, y_b, x_b', y_b']$ and "
+            "rates; `ref[9]` = $[q_0, l]$; `p[AP_NPARAM]` by the slots above; `t` = $\\tau$. "
+            "Outputs are overwritten; matrices row-major.", "",
+            "Operation counts (SymPy `count_ops`) per quadrature point plus boundary, before "
+            "and after common-subexpression elimination:", "",
+            "| variant | kernel | outputs | ops before CSE | ops after CSE |", "|---|---|---|---|---|"]
+    for vname, ks in counts.items():
+        for kname, c in ks.items():
+            out.append(f"| {vname} | {kname} | {c['outputs']} | {c['ops_before']} | "
+                       f"{c['ops_after']} |")
+    return "\n".join(out) + "\n"

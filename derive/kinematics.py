@@ -1,0 +1,49 @@
+# SPDX-License-Identifier: MIT
+"""Kinematics at one point of the element: r', r'', stretch, Green strain, signed curvature."""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from . import shape
+
+# Values of the shape functions and their x-derivatives at the current quadrature point.
+N = sp.symbols("N0:4", real=True)
+dN = sp.symbols("dN0:4", real=True)
+ddN = sp.symbols("ddN0:4", real=True)
+
+# Element coordinates: current, rates, accelerations and the reference (stress-free) ones.
+q = sp.symbols("q_0:8", real=True)
+qd = sp.symbols("qd_0:8", real=True)
+qdd = sp.symbols("qdd_0:8", real=True)
+q0 = sp.symbols("X_0:8", real=True)  # the paper's q0
+t = sp.Symbol("t", real=True)  # dimensionless time tau
+
+# Slopes and curvature vectors at the point, as independent symbols for the chain rule.
+rp = sp.Matrix(sp.symbols("rpx rpy", real=True))
+rpp = sp.Matrix(sp.symbols("rppx rppy", real=True))
+
+
+def interpolate(values: tuple[sp.Expr, ...] | list[sp.Expr], coords) -> sp.Matrix:
+    """S(values) coords: sum_a values[a] [coords[2a], coords[2a+1]] (eq. A.1)."""
+    return shape.S_matrix(list(values)) * sp.Matrix(coords)
+
+
+def cross(a: sp.Matrix, b: sp.Matrix) -> sp.Expr:
+    """Z component of the planar cross product a x b."""
+    return a[0] * b[1] - a[1] * b[0]
+
+
+def metric(r_p: sp.Matrix) -> sp.Expr:
+    """g = r'^T r' (for the reference, g0 = q0^T S'^T S' q0)."""
+    return (r_p.T * r_p)[0, 0]
+
+
+def green_strain(r_p: sp.Matrix, g0: sp.Expr) -> sp.Expr:
+    """epsilon = (f^2 - 1)/2 with the stretch f = |r'|/|r0'| (A.4, A.9)."""
+    return (metric(r_p) / g0 - 1) / 2
+
+
+def signed_curvature(r_p: sp.Matrix, r_pp: sp.Matrix) -> sp.Expr:
+    """kappa = (r' x r'')_z / |r'|^3, signed (A.9 prints |.|, which is wrong: MODEL.md point 2)."""
+    return cross(r_p, r_pp) / metric(r_p) ** sp.Rational(3, 2)

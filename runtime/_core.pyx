@@ -1,0 +1,405 @@
+# SPDX-License-Identifier: MIT
+# cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True, initializedcheck=False
+"""Compiled core: element kernels, assembly over elements, and the RK4 stepping loop.
+
+Private module: it holds no physics, only loops. Matrices are dense (n x n, row-major) for the
+Python side; the stepping loop uses band storage (ab[kb + i - j, j] = A[i, j], half-bandwidth
+kb) and a banded Cholesky factor of the mass matrix (upper form of scipy.linalg.cholesky_banded).
+"""
+
+import numpy as np
+from libc.math cimport sin, isfinite, fabs
+from libc.stdlib cimport malloc, free
+from libc.string cimport memset
+
+# The C contract: declarations of generated/ancfpipe_kernels.h (tests/unit/test_abi.py checks them).
+cdef extern from "ancfpipe_kernels.h" nogil:
+    enum:
+        AP_P_U
+        AP_P_BETA
+        AP_P_PI0
+        AP_P_D0
+        AP_P_OMEGA
+        AP_P_EX
+        AP_P_EY
+        AP_NPARAM
+        AP_NDOF
+        AP_NREF
+        AP_NVARIANTS
+
+    ctypedef struct ap_rule:
+        int n
+        const double *x
+        const double *w
+
+    ctypedef void ap_kernel(double *out, const double *q, const double *qd, const double *qdd,
+                            const double *ref, const double *p, double t,
+                            const ap_rule *rule) noexcept nogil
+
+    ctypedef struct ap_variant:
+        const char *name
+        int curved, flow, base
+        ap_kernel *residual
+        ap_kernel *jac_q
+        ap_kernel *jac_qd
+        ap_kernel *jac_qdd
+        ap_kernel *jac_u
+        ap_kernel *elastic_force
+        ap_kernel *elastic_tangent
+        ap_kernel *flow_stiffness
+        ap_kernel *base_inertia
+        const char *derive_hash
+
+    const ap_variant *ap_variants[]
+
+
+KERNELS = ("residual", "jac_q", "jac_qd", "jac_qdd", "jac_u", "elastic_force",
+           "elastic_tangent", "flow_stiffness", "base_inertia")
+NPARAM = AP_NPARAM
+
+
+cdef ap_kernel *_slot(const ap_variant *v, int k) noexcept nogil:
+    if k == 0: return v.residual
+    if k == 1: return v.jac_q
+    if k == 2: return v.jac_qd
+    if k == 3: return v.jac_qdd
+    if k == 4: return v.jac_u
+    if k == 5: return v.elastic_force
+    if k == 6: return v.elastic_tangent
+    if k == 7: return v.flow_stiffness
+    if k == 8: return v.base_inertia
+    return NULL
+
+
+def variant_names():
+    """Names of the compiled variants, in registry order."""
+    return [ap_variants[i].name.decode() for i in range(AP_NVARIANTS)]
+
+
+def derive_hash():
+    """The derive/ input hash compiled into the kernels (MANIFEST.json inputs_sha256[:16])."""
+    return ap_variants[0].derive_hash.decode()
+
+
+def available(str variant, str kernel):
+    """True if the variant has the kernel (a missing one is identically zero)."""
+    cdef int vi = _variant_index(variant)
+    return _slot(ap_variants[vi], KERNELS.index(kernel)) != NULL
+
+
+cdef int _variant_index(str name) except -1:
+    for i in range(AP_NVARIANTS):
+        if ap_variants[i].name.decode() == name:
+            return i
+    raise KeyError(f"unknown kernel variant {name!r}; known: {variant_names()}")
+
+
+def element_kernel(str variant, str kernel, double[::1] q, double[::1] qd, double[::1] qdd,
+                   double[::1] ref, double[::1] p, double t, double[::1] x, double[::1] w):
+    """Evaluate one kernel of one element (testing and inspection). Returns 8 or (8, 8)."""
+    cdef int vi = _variant_index(variant)
+    cdef int k = KERNELS.index(kernel)
+    cdef ap_kernel *f = _slot(ap_variants[vi], k)
+    if f == NULL:
+        raise KeyError(f"variant {variant} has no {kernel} (identically zero)")
+    if q.shape[0] != 8 or qd.shape[0] != 8 or qdd.shape[0] != 8 or ref.shape[0] != 9:
+        raise ValueError("q, qd, qdd need 8 values and ref 9")
+    if p.shape[0] != AP_NPARAM or x.shape[0] != w.shape[0]:
+        raise ValueError(f"p needs {AP_NPARAM} values; x and w the same length")
+    cdef ap_rule rule
+    rule.n = x.shape[0]
+    rule.x = &x[0]
+    rule.w = &w[0]
+    size = 64 if kernel in ("jac_q", "jac_qd", "jac_qdd", "elastic_tangent", "flow_stiffness") else 8
+    out = np.empty(size)
+    cdef double[::1] o = out
+    f(&o[0], &q[0], &qd[0], &qdd[0], &ref[0], &p[0], t, &rule)
+    return out.reshape(8, 8) if size == 64 else out
+
+
+cdef class Assembly:
+    """Loops the element kernels over a mesh and scatters into global coordinates.
+
+    Args:
+        variants: kernel variant name per element.
+        refs: (n_el, 9) reference q0 and length per element.
+        dofs: (n_el, 8) global coordinate indices per element.
+        n: number of global coordinates.
+        p: parameter vector (AP_NPARAM, slots as in the header).
+        x, w: quadrature points and weights on [0, 1].
+    """
+
+    cdef const ap_variant **var
+    cdef double[:, ::1] refs
+    cdef Py_ssize_t[:, ::1] dofs
+    cdef double[::1] p
+    cdef double[::1] x, w
+    cdef ap_rule rule
+    cdef public int n, n_el
+
+    def __cinit__(self, variants, double[:, ::1] refs, Py_ssize_t[:, ::1] dofs, int n,
+                  double[::1] p, double[::1] x, double[::1] w):
+        self.n_el = refs.shape[0]
+        if dofs.shape[0] != self.n_el or len(variants) != self.n_el or refs.shape[1] != 9:
+            raise ValueError("variants, refs (n_el, 9) and dofs (n_el, 8) must agree")
+        if p.shape[0] != AP_NPARAM:
+            raise ValueError(f"p needs {AP_NPARAM} values")
+        self.var = <const ap_variant **> malloc(self.n_el * sizeof(ap_variant *))
+        for e, name in enumerate(variants):
+            self.var[e] = ap_variants[_variant_index(name)]
+        self.refs, self.dofs, self.n = refs, dofs, n
+        self.p = p.copy()
+        self.x, self.w = x.copy(), w.copy()
+        self.rule.n = x.shape[0]
+        self.rule.x = &self.x[0]
+        self.rule.w = &self.w[0]
+
+    def __dealloc__(self):
+        free(self.var)
+
+    def set_parameters(self, double[::1] p):
+        """Replace the parameter vector (e.g. a new u in a continuation)."""
+        self.p[:] = p
+
+    cdef void _vector(self, int k, const double *q, const double *qd, const double *qdd,
+                      double t, double *out) noexcept nogil:
+        cdef double buf[8]
+        cdef double qe[8]
+        cdef double qde[8]
+        cdef double qdde[8]
+        cdef int e, i
+        cdef ap_kernel *f
+        memset(out, 0, self.n * sizeof(double))
+        for e in range(self.n_el):
+            f = _slot(self.var[e], k)
+            if f == NULL:
+                continue
+            for i in range(8):
+                qe[i] = q[self.dofs[e, i]]
+                qde[i] = qd[self.dofs[e, i]]
+                qdde[i] = qdd[self.dofs[e, i]]
+            f(buf, qe, qde, qdde, &self.refs[e, 0], &self.p[0], t, &self.rule)
+            for i in range(8):
+                out[self.dofs[e, i]] += buf[i]
+
+    cdef void _matrix(self, int k, const double *q, const double *qd, const double *qdd,
+                      double t, double *out) noexcept nogil:
+        cdef double buf[64]
+        cdef double qe[8]
+        cdef double qde[8]
+        cdef double qdde[8]
+        cdef int e, i, j
+        cdef ap_kernel *f
+        memset(out, 0, self.n * self.n * sizeof(double))
+        for e in range(self.n_el):
+            f = _slot(self.var[e], k)
+            if f == NULL:
+                continue
+            for i in range(8):
+                qe[i] = q[self.dofs[e, i]]
+                qde[i] = qd[self.dofs[e, i]]
+                qdde[i] = qdd[self.dofs[e, i]]
+            f(buf, qe, qde, qdde, &self.refs[e, 0], &self.p[0], t, &self.rule)
+            for i in range(8):
+                for j in range(8):
+                    out[self.dofs[e, i] * self.n + self.dofs[e, j]] += buf[8 * i + j]
+
+    def vector(self, str kernel, double[::1] q, double[::1] qd=None, double[::1] qdd=None,
+               double t=0.0):
+        """Assembled vector kernel (residual, jac_u, elastic_force, base_inertia), shape (n,)."""
+        cdef int k = KERNELS.index(kernel)
+        q, qd, qdd = self._states(q, qd, qdd)
+        out = np.zeros(self.n)
+        cdef double[::1] o = out, a = q, b = qd, c = qdd
+        self._vector(k, &a[0], &b[0], &c[0], t, &o[0])
+        return out
+
+    def matrix(self, str kernel, double[::1] q=None, double[::1] qd=None, double[::1] qdd=None,
+               double t=0.0):
+        """Assembled matrix kernel (jac_q, jac_qd, jac_qdd, elastic_tangent, flow_stiffness)."""
+        cdef int k = KERNELS.index(kernel)
+        q, qd, qdd = self._states(q, qd, qdd)
+        out = np.zeros((self.n, self.n))
+        cdef double[:, ::1] o = out
+        cdef double[::1] a = q, b = qd, c = qdd
+        self._matrix(k, &a[0], &b[0], &c[0], t, &o[0, 0])
+        return out
+
+    def _states(self, q, qd, qdd):
+        z = np.zeros(self.n)
+        q = z if q is None else np.ascontiguousarray(q, dtype=float)
+        qd = z if qd is None else np.ascontiguousarray(qd, dtype=float)
+        qdd = z if qdd is None else np.ascontiguousarray(qdd, dtype=float)
+        for name, arr in (("q", q), ("qd", qd), ("qdd", qdd)):
+            if arr.shape[0] != self.n:
+                raise ValueError(f"{name} needs {self.n} values, got {arr.shape[0]}")
+        return q, qd, qdd
+
+
+cdef inline void _band_matvec_add(const double *ab, int kb, int n, const double *x,
+                                  double *y) noexcept nogil:
+    """y += A x with A in band storage ab[(kb + i - j) * n + j]."""
+    cdef int i, j, j0, j1
+    cdef double s
+    for i in range(n):
+        j0 = i - kb if i > kb else 0
+        j1 = i + kb if i + kb < n - 1 else n - 1
+        s = 0.0
+        for j in range(j0, j1 + 1):
+            s += ab[(kb + i - j) * n + j] * x[j]
+        y[i] += s
+
+
+cdef inline void _band_cholesky_solve(const double *ub, int kb, int n, double *x) noexcept nogil:
+    """Solve U^T U x = b in place; U upper band ub[(kb + i - j) * n + j] (i <= j)."""
+    cdef int i, j, j0, j1
+    cdef double s
+    for j in range(n):  # U^T z = b
+        j0 = j - kb if j > kb else 0
+        s = x[j]
+        for i in range(j0, j):
+            s -= ub[(kb + i - j) * n + j] * x[i]
+        x[j] = s / ub[kb * n + j]
+    for i in range(n - 1, -1, -1):  # U x = z
+        j1 = i + kb if i + kb < n - 1 else n - 1
+        s = x[i]
+        for j in range(i + 1, j1 + 1):
+            s -= ub[(kb + i - j) * n + j] * x[j]
+        x[i] = s / ub[kb * n + i]
+
+
+cdef class FirstOrder:
+    """y' = f(t, y) for y = [q_free, qd_free]: M a = -(C qd + K q + N(q) + b w_b_dd(t)) (eq. 5).
+
+    Args:
+        asm: the Assembly (elastic force kernels).
+        free: free coordinate indices (sorted); the others keep q_fixed and zero rate.
+        q_full0: full coordinates holding the fixed values.
+        mass_chol: upper banded Cholesky factor of M_ff, shape (kb + 1, nf).
+        c_band, k_band: C_ff and K_ff (flow) in band storage, shape (2 kb + 1, nf).
+        load: constant load on the free coordinates (K_fc q_c: the fixed coordinates' pull).
+        base: base inertia vector on the free coordinates (times w_b_dd(t)), or zeros.
+    """
+
+    cdef Assembly asm
+    cdef Py_ssize_t[::1] free
+    cdef double[::1] qfull, qdfull, fel, load, base, work
+    cdef double[:, ::1] mchol, cband, kband
+    cdef public int nf, kb
+    cdef double d0, omega
+    cdef int has_c, has_base
+    cdef public long evaluations
+
+    def __cinit__(self, Assembly asm, Py_ssize_t[::1] free, double[::1] q_full0,
+                  double[:, ::1] mass_chol, double[:, ::1] c_band, double[:, ::1] k_band,
+                  double[::1] load, double[::1] base, bint has_c, bint has_base):
+        self.asm, self.free = asm, free
+        self.nf = free.shape[0]
+        self.kb = mass_chol.shape[0] - 1
+        if mass_chol.shape[1] != self.nf or k_band.shape[1] != self.nf:
+            raise ValueError("band matrices must have nf columns")
+        if c_band.shape[0] != 2 * self.kb + 1 or k_band.shape[0] != 2 * self.kb + 1:
+            raise ValueError("c_band and k_band need 2 kb + 1 rows")
+        self.qfull = np.array(q_full0, dtype=float)
+        self.qdfull = np.zeros(asm.n)
+        self.fel = np.zeros(asm.n)
+        self.work = np.zeros(self.nf)
+        self.mchol, self.cband, self.kband = mass_chol, c_band, k_band
+        self.load, self.base = load, base
+        self.has_c, self.has_base = has_c, has_base
+        self.d0 = asm.p[AP_P_D0]
+        self.omega = asm.p[AP_P_OMEGA]
+        self.evaluations = 0
+
+    cdef void rhs(self, double t, const double *y, double *dy) noexcept nogil:
+        cdef int i, nf = self.nf
+        cdef double wbdd
+        for i in range(nf):
+            self.qfull[self.free[i]] = y[i]
+            dy[i] = y[nf + i]
+        self.asm._vector(5, &self.qfull[0], &self.qdfull[0], &self.qdfull[0], t, &self.fel[0])
+        for i in range(nf):
+            self.work[i] = -self.fel[self.free[i]] - self.load[i]
+        if self.has_base:
+            wbdd = -self.d0 * self.omega * self.omega * sin(self.omega * t)
+            for i in range(nf):
+                self.work[i] -= self.base[i] * wbdd
+        for i in range(nf):  # work -= K q + C qd (band)
+            dy[nf + i] = 0.0
+        _band_matvec_add(&self.kband[0, 0], self.kb, nf, y, &dy[nf])
+        if self.has_c:
+            _band_matvec_add(&self.cband[0, 0], self.kb, nf, &y[nf], &dy[nf])
+        for i in range(nf):
+            dy[nf + i] = self.work[i] - dy[nf + i]
+        _band_cholesky_solve(&self.mchol[0, 0], self.kb, nf, &dy[nf])
+        self.evaluations += 1
+
+    def __call__(self, double t, double[::1] y):
+        """f(t, y) as a NumPy array (for tests and SciPy integrators)."""
+        if y.shape[0] != 2 * self.nf:
+            raise ValueError(f"y needs {2 * self.nf} values")
+        out = np.empty(2 * self.nf)
+        cdef double[::1] o = out
+        self.rhs(t, &y[0], &o[0])
+        return out
+
+    def rk4(self, double[::1] y0, double t0, double dt, long nsteps, Py_ssize_t[::1] watch,
+            long watch_every, long snap_every, long record_from, double bound):
+        """Classical RK4 with fixed step; no Python per step.
+
+        Records y[watch] every `watch_every` steps and the whole y every `snap_every` steps
+        (0: never), from step `record_from` on. Stops early if y turns non-finite or a
+        coordinate leaves [-bound, bound]. Returns (t, watched, snaps, y_final, steps_done, ok).
+        """
+        cdef int m = 2 * self.nf, i
+        cdef long s, nw = 0, ns = 0
+        cdef long n_rec = nsteps - record_from if nsteps > record_from else 0
+        cdef long cap_w = n_rec // watch_every + 1 if watch_every > 0 else 0
+        cdef long cap_s = n_rec // snap_every + 1 if snap_every > 0 else 0
+        cdef int nwatch = watch.shape[0]
+        watched = np.empty((cap_w, nwatch))
+        snaps = np.empty((cap_s, m))
+        times_w = np.empty(cap_w)
+        cdef double[:, ::1] W = watched
+        cdef double[:, ::1] S = snaps
+        cdef double[::1] TW = times_w
+        y_np = np.array(y0, dtype=float)
+        cdef double[::1] y = y_np
+        cdef double[::1] k1 = np.empty(m), k2 = np.empty(m), k3 = np.empty(m), k4 = np.empty(m)
+        cdef double[::1] tmp = np.empty(m)
+        cdef double t = t0, h2 = 0.5 * dt, h6 = dt / 6.0
+        cdef bint ok = True
+        with nogil:
+            for s in range(nsteps):
+                if s >= record_from:
+                    if watch_every > 0 and (s - record_from) % watch_every == 0:
+                        TW[nw] = t
+                        for i in range(nwatch):
+                            W[nw, i] = y[watch[i]]
+                        nw += 1
+                    if snap_every > 0 and (s - record_from) % snap_every == 0:
+                        for i in range(m):
+                            S[ns, i] = y[i]
+                        ns += 1
+                self.rhs(t, &y[0], &k1[0])
+                for i in range(m):
+                    tmp[i] = y[i] + h2 * k1[i]
+                self.rhs(t + h2, &tmp[0], &k2[0])
+                for i in range(m):
+                    tmp[i] = y[i] + h2 * k2[i]
+                self.rhs(t + h2, &tmp[0], &k3[0])
+                for i in range(m):
+                    tmp[i] = y[i] + dt * k3[i]
+                self.rhs(t + dt, &tmp[0], &k4[0])
+                for i in range(m):
+                    y[i] += h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+                t = t0 + (s + 1) * dt
+                if s % 64 == 0:
+                    for i in range(m):
+                        if not isfinite(y[i]) or fabs(y[i]) > bound:
+                            ok = False
+                            break
+                    if not ok:
+                        break
+        done = s + 1 if nsteps > 0 else 0
+        return (times_w[:nw], watched[:nw], snaps[:ns], y_np, done, bool(ok))

@@ -1,0 +1,16 @@
+# SPDX-License-Identifier: MIT
+"""Shipped scenes: one TOML file per figure of the paper (and Table 1)."""
+
+from pathlib import Path
+
+DIR = Path(__file__).resolve().parent
+
+
+def path(name: str) -> Path:
+    """Path of a shipped scene by name (without .toml)."""
+    return DIR / f"{name}.toml"
+
+
+def names() -> list[str]:
+    """Names of all shipped scenes."""
+    return sorted(p.stem for p in DIR.glob("*.toml"))
