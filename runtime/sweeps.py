@@ -1,0 +1,504 @@
+# SPDX-License-Identifier: MIT
+"""Parallel, resumable, atomically checkpointed parameter sweeps with warm starts."""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import contextlib
+import hashlib
+import itertools
+import json
+import os
+import re
+import secrets
+import warnings
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, BinaryIO
+
+import numpy as np
+
+__all__ = ["SweepResult", "run_sweep", "sweep_key"]
+
+PathLike = str | os.PathLike
+State = np.ndarray | None
+Task = Callable[[float, State], tuple[np.ndarray, State]]
+Progress = Callable[[int, int], None]
+PointResult = tuple[int, np.ndarray, State]
+
+MANIFEST = "manifest.json"
+MANIFEST_FORMAT = "ancfpipe-sweep/1"
+_POINT_RE = re.compile(r"^point_(\d{6})\.npz$")
+_POLL_SECONDS = 0.5
+_STOP_PREFIX = ".stop-"
+
+
+# --------------------------------------------------------------------------- atomic files
+
+
+def _atomic_write(path: Path, write: Callable[[BinaryIO], None]) -> None:
+    """Write through a temporary file in the same folder, fsync, then os.replace."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            write(handle)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def _save_npz(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
+    _atomic_write(path, lambda handle: np.savez(handle, **arrays))
+
+
+def _point_path(checkpoint_dir: Path, index: int) -> Path:
+    return checkpoint_dir / f"point_{index:06d}.npz"
+
+
+# --------------------------------------------------------------------------- result
+
+
+@dataclass
+class SweepResult:
+    """Outcome of a sweep, in the order of ``values``.
+
+    Attributes:
+        values: Parameter values (n,).
+        samples: One 1-D sample array per value (ragged).
+        states: The state returned by the task per value (array or None).
+    """
+
+    values: np.ndarray
+    samples: list[np.ndarray]
+    states: list[State] = field(default_factory=list)
+
+    def save(self, path: PathLike) -> Path:
+        """Write the result atomically to an .npz (samples as a flat array plus offsets).
+
+        Args:
+            path: Output file; written exactly as named (no suffix is added).
+
+        Returns:
+            The written path.
+        """
+        lengths = [np.asarray(s).size for s in self.samples]
+        arrays: dict[str, np.ndarray] = {
+            "values": np.asarray(self.values, dtype=float),
+            "samples_flat": _concatenate(self.samples),
+            "samples_offsets": np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64),
+        }
+        for i, state in enumerate(self.states):
+            if state is not None:
+                arrays[f"state_{i:06d}"] = np.asarray(state)
+        target = Path(path)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        _save_npz(target, arrays)
+        return target
+
+    @classmethod
+    def load(cls, path: PathLike) -> SweepResult:
+        """Read a result written by :meth:`save`."""
+        with np.load(Path(path), allow_pickle=False) as data:
+            values = data["values"]
+            flat, offsets = data["samples_flat"], data["samples_offsets"]
+            samples = [flat[a:b].copy() for a, b in itertools.pairwise(offsets)]
+            names = set(data.files)
+            states = [
+                data[f"state_{i:06d}"] if f"state_{i:06d}" in names else None
+                for i in range(values.size)
+            ]
+        return cls(values=values, samples=samples, states=states)
+
+
+def _concatenate(samples: Sequence[np.ndarray]) -> np.ndarray:
+    parts = [np.asarray(s).ravel() for s in samples]
+    return np.concatenate(parts) if parts else np.empty(0)
+
+
+# --------------------------------------------------------------------------- keys, manifest
+
+
+def _jsonable(obj: Any) -> Any:
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, (set, frozenset)):
+        return sorted(obj)
+    if isinstance(obj, os.PathLike):
+        return os.fspath(obj)
+    raise TypeError(f"cannot hash settings value of type {type(obj).__name__}")
+
+
+def sweep_key(parameter: str, settings: Mapping[str, Any] | None = None) -> str:
+    """Key naming a sweep: the parameter name plus a hash of the scene/settings.
+
+    Args:
+        parameter: Swept parameter name, e.g. "u" or "beta".
+        settings: JSON-serialisable description of everything else that fixes the results
+            (numpy arrays and scalars allowed).
+
+    Returns:
+        "parameter:<16 hex digits>".
+    """
+    text = json.dumps(settings or {}, sort_keys=True, default=_jsonable, allow_nan=True)
+    return f"{parameter}:{hashlib.sha256(text.encode('utf-8')).hexdigest()[:16]}"
+
+
+def _manifest(values: np.ndarray, key: str) -> dict[str, Any]:
+    return {"format": MANIFEST_FORMAT, "key": key, "values": values.tolist()}
+
+
+def _mismatch(checkpoint_dir: Path, reason: str) -> ValueError:
+    return ValueError(
+        f"checkpoint_dir {checkpoint_dir} holds a different sweep ({reason}); never mixing "
+        "results: delete that folder or pass another checkpoint_dir"
+    )
+
+
+def _check_or_write_manifest(checkpoint_dir: Path, values: np.ndarray, key: str) -> None:
+    """Accept a matching manifest, write a new one in an empty folder, else raise."""
+    path = checkpoint_dir / MANIFEST
+    if not path.exists():
+        if _finished_files(checkpoint_dir):
+            raise _mismatch(checkpoint_dir, "point files without a manifest")
+        text = json.dumps(_manifest(values, key), indent=1).encode("utf-8")
+        _atomic_write(path, lambda handle: handle.write(text))
+        return
+    try:
+        stored = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as err:
+        raise _mismatch(checkpoint_dir, f"unreadable manifest: {err}") from err
+    if not isinstance(stored, dict) or stored.get("format") != MANIFEST_FORMAT:
+        raise _mismatch(checkpoint_dir, "unknown manifest format")
+    if stored.get("key") != key:
+        raise _mismatch(checkpoint_dir, f"key {stored.get('key')!r} != {key!r}")
+    old = np.asarray(stored.get("values", []), dtype=float)
+    if old.shape != values.shape or not np.array_equal(old, values):
+        raise _mismatch(checkpoint_dir, "the values differ")
+
+
+# --------------------------------------------------------------------------- checkpoints
+
+
+def _finished_files(checkpoint_dir: Path) -> dict[int, Path]:
+    """Point files present in the folder, by index (temporary files never match)."""
+    found = {}
+    for entry in os.scandir(checkpoint_dir):
+        match = _POINT_RE.match(entry.name)
+        if match:
+            found[int(match.group(1))] = Path(entry.path)
+    return found
+
+
+def _load_point(path: Path, value: float) -> tuple[np.ndarray, State] | None:
+    """(samples, state) of a checkpoint whose stored value equals ``value``, else None."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            if float(data["value"]) != value:
+                return None
+            state = data["state"] if "state" in data.files else None
+            return data["samples"], state
+    except Exception as err:  # noqa: BLE001 - any unreadable file is simply recomputed
+        warnings.warn(f"ignoring unreadable checkpoint {path}: {err}", stacklevel=3)
+        return None
+
+
+def _load_finished(checkpoint_dir: Path, values: np.ndarray) -> dict[int, tuple[np.ndarray, State]]:
+    done = {}
+    for index, path in _finished_files(checkpoint_dir).items():
+        if index < values.size:
+            point = _load_point(path, float(values[index]))
+            if point is not None:
+                done[index] = point
+    return done
+
+
+def _write_point(checkpoint_dir: Path, index: int, value: float, samples, state) -> None:
+    arrays = {"value": np.float64(value), "samples": samples}
+    if state is not None:
+        arrays["state"] = state
+    _save_npz(_point_path(checkpoint_dir, index), arrays)
+
+
+# --------------------------------------------------------------------------- chunk job
+
+
+def _call_task(task: Task, index: int, value: float, warm: State) -> tuple[np.ndarray, State]:
+    try:
+        out = task(value, warm)
+    except Exception as err:
+        if hasattr(err, "add_note"):  # Python >= 3.11
+            err.add_note(f"in sweep point {index} (value={value!r})")
+        raise
+    if not isinstance(out, tuple) or len(out) != 2:
+        raise TypeError(f"task must return (samples, state), got {type(out).__name__}")
+    samples = np.atleast_1d(np.asarray(out[0]))
+    if samples.ndim != 1:
+        raise ValueError(f"task samples must be 1-D, got shape {samples.shape} at point {index}")
+    return samples, None if out[1] is None else np.asarray(out[1])
+
+
+def _run_chunk(
+    task: Task,
+    checkpoint_dir: str,
+    start: int,
+    items: Sequence[tuple[int, float]],
+    known_states: Mapping[int, State],
+    warm_start: bool,
+    stop_file: str | None = None,
+    on_point: Callable[[], None] | None = None,
+) -> list[PointResult]:
+    """Compute the unfinished points of one chunk in order, checkpointing each one.
+
+    The warm state of point i is the state of point i - 1 (computed here or passed in
+    ``known_states`` from its checkpoint) unless i is the chunk's first point ``start``.
+    The chunk stops early, before its next point, once ``stop_file`` exists.
+    """
+    folder = Path(checkpoint_dir)
+    states = dict(known_states)
+    results = []
+    for index, value in items:
+        if stop_file is not None and os.path.exists(stop_file):
+            break
+        warm = states.get(index - 1) if warm_start and index > start else None
+        samples, state = _call_task(task, index, value, warm)
+        _write_point(folder, index, value, samples, state)
+        states[index] = state
+        results.append((index, samples, state))
+        if on_point is not None:
+            on_point()
+    return results
+
+
+@dataclass
+class _Chunk:
+    start: int
+    items: list[tuple[int, float]]
+    known_states: dict[int, State]
+
+
+def _plan_chunks(
+    values: np.ndarray, n_chunks: int, done: Mapping[int, tuple[np.ndarray, State]]
+) -> list[_Chunk]:
+    """Contiguous chunks that still have work, with the checkpointed warm states they need."""
+    chunks = []
+    for block in np.array_split(np.arange(values.size), n_chunks):
+        if block.size == 0:
+            continue
+        start = int(block[0])
+        items = [(int(i), float(values[i])) for i in block if int(i) not in done]
+        if not items:
+            continue
+        needed = {i - 1 for i, _ in items if i > start and (i - 1) in done}
+        chunks.append(_Chunk(start, items, {j: done[j][1] for j in needed}))
+    return chunks
+
+
+# --------------------------------------------------------------------------- drivers
+
+
+class _Reporter:
+    """Calls ``progress(done, total)`` in the parent whenever the count grows."""
+
+    def __init__(self, progress: Progress | None, total: int, done: int, folder: Path):
+        self.progress, self.total, self.known, self.folder = progress, total, done, folder
+        self.reported = -1
+
+    def report(self, extra: int = 0, poll: bool = False) -> None:
+        self.known += extra
+        if self.progress is None:
+            return
+        count = self.known
+        if poll:
+            on_disk = sum(1 for i in _finished_files(self.folder) if i < self.total)
+            count = max(count, on_disk)
+        count = min(count, self.total)
+        if count > self.reported:
+            self.reported = count
+            self.progress(count, self.total)
+
+
+def _run_in_process(
+    task: Task, folder: Path, chunks: Sequence[_Chunk], warm_start: bool, reporter: _Reporter
+) -> list[PointResult]:
+    results = []
+    for chunk in chunks:
+        results += _run_chunk(
+            task,
+            str(folder),
+            chunk.start,
+            chunk.items,
+            chunk.known_states,
+            warm_start,
+            stop_file=None,
+            on_point=lambda: reporter.report(extra=1),
+        )
+    return results
+
+
+def _run_parallel(
+    task: Task,
+    folder: Path,
+    chunks: Sequence[_Chunk],
+    warm_start: bool,
+    executor: cf.Executor,
+    reporter: _Reporter,
+) -> list[PointResult]:
+    stop_file = folder / f"{_STOP_PREFIX}{os.getpid()}-{secrets.token_hex(6)}"
+    futures = [
+        executor.submit(
+            _run_chunk,
+            task,
+            str(folder),
+            c.start,
+            c.items,
+            c.known_states,
+            warm_start,
+            str(stop_file),
+        )
+        for c in chunks
+    ]
+    results: list[PointResult] = []
+    pending = set(futures)
+    timeout = _POLL_SECONDS if reporter.progress is not None else None
+    try:
+        while pending:
+            finished, pending = cf.wait(pending, timeout, return_when=cf.FIRST_COMPLETED)
+            for future in finished:
+                chunk_results = future.result()
+                results += chunk_results
+                reporter.report(extra=len(chunk_results))
+            reporter.report(poll=bool(pending))
+    except BaseException:
+        for future in futures:
+            future.cancel()
+        _signal_stop(stop_file)
+        raise
+    return results
+
+
+def _signal_stop(stop_file: Path) -> None:
+    """Tell running chunks of an abandoned run to stop before their next point."""
+    with contextlib.suppress(OSError):
+        _atomic_write(stop_file, lambda handle: handle.write(b"stop\n"))
+
+
+def _remove_stale_stop_files(folder: Path) -> None:
+    """Remove the stop markers left by earlier interrupted runs."""
+    for entry in os.scandir(folder):
+        if entry.name.startswith(_STOP_PREFIX):
+            with contextlib.suppress(OSError):
+                os.unlink(entry.path)
+
+
+def _worker_count(executor: Any) -> int:
+    workers = getattr(executor, "_max_workers", None) if executor is not None else None
+    return int(workers) if workers else (os.cpu_count() or 1)
+
+
+def _prepare_values(values: Any) -> np.ndarray:
+    arr = np.asarray(values, dtype=float)
+    if arr.ndim != 1:
+        raise ValueError(f"values must be 1-D, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError("values must be finite")
+    return arr
+
+
+def run_sweep(
+    values: Sequence[float] | np.ndarray,
+    task: Task,
+    *,
+    checkpoint_dir: PathLike,
+    executor: cf.Executor | None = None,
+    n_chunks: int | None = None,
+    warm_start: bool = True,
+    progress: Progress | None = None,
+    key: str = "",
+) -> SweepResult:
+    """Evaluate ``task`` over ``values`` in parallel contiguous chunks, resumably.
+
+    Each chunk runs sequentially in one job so that every point can be warm-started from its
+    neighbour's state; chunks run in parallel through ``executor.submit``. Each finished point
+    is written atomically to ``checkpoint_dir/point_{index:06d}.npz`` by the worker; a rerun
+    loads the finished points and computes only the rest (with the same warm states).
+
+    Args:
+        values: 1-D array of parameter values (finite floats).
+        task: ``task(value, warm) -> (samples, state)``: ``samples`` a 1-D array, ``state``
+            a numeric array or None; ``warm`` is the state of the previous point of the same
+            chunk, or None at a chunk start or with ``warm_start=False``. For process pools
+            it must be picklable: a module-level function or a functools.partial of one.
+        checkpoint_dir: Folder of this sweep's checkpoints (created if missing). It must
+            be on a file system the workers share.
+        executor: Any concurrent.futures-compatible executor whose ``submit`` returns
+            concurrent.futures.Future objects (ProcessPoolExecutor, ThreadPoolExecutor,
+            a Dask ``client.get_executor()``). None: a ProcessPoolExecutor with
+            os.cpu_count() workers, created and shut down here.
+        n_chunks: Number of contiguous chunks (default: the executor's worker count, else
+            os.cpu_count()). Resuming with other chunks changes which points start cold.
+        warm_start: Pass the neighbour's state as ``warm``.
+        progress: ``progress(done, total)`` called in the parent as points finish.
+        key: Identity of the sweep, e.g. :func:`sweep_key`; stored in manifest.json with
+            ``values``. A folder holding another sweep raises ValueError.
+
+    Returns:
+        The SweepResult in the order of ``values``.
+
+    Raises:
+        ValueError: Bad ``values`` or a checkpoint folder belonging to another sweep.
+        KeyboardInterrupt: Re-raised after cancelling queued chunks (an owned executor is
+            shut down without waiting); finished points stay on disk. Running chunks stop
+            before their next point (a ``.stop-*`` marker file in checkpoint_dir, removed by
+            the next run). A task error propagates the same way, noting the point index.
+    """
+    vals = _prepare_values(values)
+    folder = Path(checkpoint_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    _check_or_write_manifest(folder, vals, key)
+    _remove_stale_stop_files(folder)
+    done = _load_finished(folder, vals)
+    workers = _worker_count(executor)
+    chunk_count = max(1, min(int(n_chunks or workers), max(vals.size, 1)))
+    chunks = _plan_chunks(vals, chunk_count, done)
+    reporter = _Reporter(progress, vals.size, len(done), folder)
+    reporter.report()
+    if len(chunks) <= 1 or workers <= 1:
+        fresh = _run_in_process(task, folder, chunks, warm_start, reporter)
+    else:
+        fresh = _run_with_executor(task, folder, chunks, warm_start, executor, reporter)
+    for index, samples, state in fresh:
+        done[index] = (samples, state)
+    return SweepResult(
+        values=vals,
+        samples=[done[i][0] for i in range(vals.size)],
+        states=[done[i][1] for i in range(vals.size)],
+    )
+
+
+def _run_with_executor(
+    task: Task,
+    folder: Path,
+    chunks: Sequence[_Chunk],
+    warm_start: bool,
+    executor: cf.Executor | None,
+    reporter: _Reporter,
+) -> list[PointResult]:
+    """Run the chunks on ``executor``, or on an owned process pool that is shut down after."""
+    if executor is not None:
+        return _run_parallel(task, folder, chunks, warm_start, executor, reporter)
+    pool = cf.ProcessPoolExecutor(max_workers=min(os.cpu_count() or 1, len(chunks)))
+    try:
+        results = _run_parallel(task, folder, chunks, warm_start, pool, reporter)
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
+    return results

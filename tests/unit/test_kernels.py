@@ -1,0 +1,202 @@
+# SPDX-License-Identifier: MIT
+"""Generated kernels: Jacobians against finite differences, invariants, variants, model slips."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from element_cases import CASES, P, rotate, states
+
+from ancfpipe import _core
+
+VARIANTS = _core.variant_names()
+EPS = np.finfo(float).eps
+
+
+def kernel(variant, name, q, qd, qdd, ref, p, t, rule):
+    return _core.element_kernel(variant, name, q, qd, qdd, ref, p, t, *rule)
+
+
+def usable(variant: str, case: str) -> bool:
+    """Straight kernels assume a straight reference with unit slopes."""
+    return variant.startswith("curved") or case == "straight"
+
+
+def fd_jacobian(f, x: np.ndarray) -> np.ndarray:
+    """Central differences, step eps^(1/3) times the scale of x."""
+    J = np.empty((8, x.size))
+    for j in range(x.size):
+        h = EPS ** (1 / 3) * max(1.0, abs(x[j]))
+        xp, xm = x.copy(), x.copy()
+        xp[j] += h
+        xm[j] -= h
+        J[:, j] = (f(xp) - f(xm)) / (2 * h)
+    return J
+
+
+JACOBIANS = {"jac_q": 0, "jac_qd": 1, "jac_qdd": 2}
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+@pytest.mark.parametrize("case", sorted(CASES))
+@pytest.mark.parametrize("far", [False, True])
+def test_jacobians_match_central_differences(variant, case, far, rng, rule):
+    if not usable(variant, case):
+        pytest.skip("straight kernels need a straight reference")
+    ref = CASES[case]
+    y = list(states(ref, rng, far))
+    t = 0.37
+    for name, slot in JACOBIANS.items():
+        if not _core.available(variant, name):
+            continue
+
+        def res(x, slot=slot):
+            args = list(y)
+            args[slot] = x
+            return kernel(variant, "residual", *args, ref, P, t, rule)
+
+        J = kernel(variant, name, *y, ref, P, t, rule)
+        Jfd = fd_jacobian(res, y[slot])
+        err = np.abs(J - Jfd).max() / np.abs(J).max()
+        assert err <= 1e-6, (name, err)
+    if _core.available(variant, "jac_u"):
+        def res_u(uu):
+            p = P.copy()
+            p[0] = uu
+            return kernel(variant, "residual", *y, ref, p, t, rule)
+        h = 1e-5
+        fd = (res_u(P[0] + h) - res_u(P[0] - h)) / (2 * h)
+        ju = kernel(variant, "jac_u", *y, ref, P, t, rule)
+        assert np.abs(ju - fd).max() <= 1e-6 * np.abs(ju).max()
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_taylor_remainder_slopes(case, rng, rule):
+    """|r(q + h dq) - r(q) - h J dq| = O(h^2): slope 2 (Devito's Taylor test)."""
+    variant = "curved_flow_base" if case != "straight" else "straight_flow_base"
+    ref = CASES[case]
+    q, qd, qdd = states(ref, rng, far=True)
+    dq = rng.standard_normal(8) * np.tile([ref[8], ref[8], 1, 1], 2)
+    r0 = kernel(variant, "residual", q, qd, qdd, ref, P, 0.0, rule)
+    J = kernel(variant, "jac_q", q, qd, qdd, ref, P, 0.0, rule)
+    hs = 1e-2 * 2.0 ** -np.arange(5)
+    rem = [np.linalg.norm(kernel(variant, "residual", q + h * dq, qd, qdd, ref, P, 0.0, rule)
+                          - r0 - h * J @ dq) for h in hs]
+    slopes = np.diff(np.log(rem)) / np.diff(np.log(hs))
+    assert np.allclose(slopes, 2.0, rtol=0.1), slopes
+    rem1 = [np.linalg.norm(kernel(variant, "residual", q + h * dq, qd, qdd, ref, P, 0.0, rule)
+                           - r0) for h in hs]
+    assert np.allclose(np.diff(np.log(rem1)) / np.diff(np.log(hs)), 1.0, rtol=0.1)
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+@pytest.mark.parametrize("phi", [0.0, 0.9, np.pi, -2.5])
+def test_no_elastic_force_in_reference_or_rigid_motion(case, phi, rule):
+    ref = CASES[case]
+    variant = "curved_noflow_none" if case != "straight" else "straight_noflow_none"
+    z = np.zeros(8)
+    q = rotate(ref[:8], phi, (0.7, -1.3))
+    f = kernel(variant, "elastic_force", q, z, z, ref, P, 0.0, rule)
+    scale = P[2] * ref[8]  # Pi0 times length: the size of a unit-strain force
+    assert np.abs(f).max() <= 1e3 * EPS * scale
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_mass_matrix_symmetric_positive_definite(case, rule):
+    ref = CASES[case]
+    variant = "curved_noflow_none" if case != "straight" else "straight_noflow_none"
+    z = np.zeros(8)
+    M = kernel(variant, "jac_qdd", z, z, z, ref, P, 0.0, rule)
+    np.testing.assert_allclose(M, M.T, rtol=0, atol=10 * EPS * np.abs(M).max())
+    assert np.linalg.eigvalsh(M).min() > 0
+    ones = np.tile([1.0, 0.0, 0.0, 0.0], 2)  # uniform X translation: u^T M u = element mass
+    # = length of the interpolated centre line: exact when straight, O(l^4) off the arc
+    np.testing.assert_allclose(ones @ M @ ones, ref[8], rtol=1e-12 if case == "straight" else 1e-4)
+
+
+def test_elastic_tangent_symmetric(rng, rule):
+    ref = CASES["curved"]
+    q, _, _ = states(ref, rng, far=True)
+    z = np.zeros(8)
+    K = kernel("curved_noflow_none", "elastic_tangent", q, z, z, ref, P, 0.0, rule)
+    np.testing.assert_allclose(K, K.T, rtol=0, atol=1e3 * EPS * np.abs(K).max())
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_specialised_variants_equal_the_general_kernel(case, rng, rule):
+    """Every variant equals curved_flow_base where its assumptions hold (u = 0, d0 = 0, kappa0 = 0)."""
+    ref = CASES[case]
+    y = states(ref, rng, far=True)
+    for variant in VARIANTS:
+        if not usable(variant, case):
+            continue
+        p = P.copy()
+        if "noflow" in variant:
+            p[0] = 0.0
+        if variant.endswith("none"):
+            p[3] = 0.0
+        for name in _core.KERNELS:
+            if not _core.available("curved_flow_base", name):
+                continue
+            general = kernel("curved_flow_base", name, *y, ref, p, 0.81, rule)
+            if _core.available(variant, name):
+                special = kernel(variant, name, *y, ref, p, 0.81, rule)
+            else:  # a missing kernel must be zero there
+                special = np.zeros_like(general)
+            if name in ("jac_u", "flow_stiffness") and "noflow" in variant:
+                continue  # derivatives in u are not defined by a variant without u
+            if name == "base_inertia" and variant.endswith("none"):
+                continue  # the load per unit base acceleration is not used without excitation
+            scale = max(np.abs(general).max(), 1.0)
+            assert np.abs(special - general).max() <= 1e4 * EPS * scale, (variant, name)
+
+
+def strain_energy(q: np.ndarray, ref: np.ndarray, Pi0: float, n: int = 40) -> float:
+    """Independent NumPy U_el of (A.8) with signed curvature, over reference arc length."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    xi, w = (x + 1) / 2, w / 2
+    l = ref[8]
+    dN = np.array([6 * xi**2 - 6 * xi, l * (3 * xi**2 - 4 * xi + 1), 6 * xi - 6 * xi**2,
+                   l * (3 * xi**2 - 2 * xi)]) / l
+    ddN = np.array([12 * xi - 6, l * (6 * xi - 4), 6 - 12 * xi, l * (6 * xi - 2)]) / l**2
+
+    def interp(D, c):
+        return np.array([D.T @ c[0::2], D.T @ c[1::2]])
+
+    rp, rpp = interp(dN, q), interp(ddN, q)
+    r0p, r0pp = interp(dN, ref[:8]), interp(ddN, ref[:8])
+    g, g0 = (rp**2).sum(0), (r0p**2).sum(0)
+    kappa = (rp[0] * rpp[1] - rp[1] * rpp[0]) / g**1.5
+    kappa0 = (r0p[0] * r0pp[1] - r0p[1] * r0pp[0]) / g0**1.5
+    eps = (g / g0 - 1) / 2
+    return float(np.sum(w * l * np.sqrt(g0) * (Pi0 * eps**2 / 2 + (kappa - kappa0) ** 2 / 2)))
+
+
+def test_bending_force_is_gradient_of_energy(rng):
+    """Q = -dU_el/dq with U_el of (A.8): no factor 1/2 before the bending term (A.10 slip)."""
+    ref = CASES["curved"]
+    q, _, _ = states(ref, rng, far=True)
+    x, w = np.polynomial.legendre.leggauss(40)
+    rule40 = ((x + 1) / 2, w / 2)
+    z = np.zeros(8)
+    for Pi0 in (0.0, 1e4):  # Pi0 = 0 isolates the bending term
+        p = P.copy()
+        p[2] = Pi0
+        f = kernel("curved_noflow_none", "elastic_force", q, z, z, ref, p, 0.0, rule40)
+        g = fd_jacobian(lambda qq: np.array([strain_energy(qq, ref, Pi0)] * 8), q)[0]
+        np.testing.assert_allclose(f, g, rtol=0, atol=1e-6 * np.abs(f).max())
+
+
+def test_curvature_sign(rule):
+    """A mirrored arc bends the other way: with the signed kappa it is loaded, with |kappa| not."""
+    ref = CASES["curved"]
+    mirror = CASES["curved_cw"]
+    z = np.zeros(8)
+    e_signed = strain_energy(mirror[:8], ref, Pi0=0.0)
+    R = 2 / (3 * np.pi)
+    # kappa = -1/R against kappa0 = +1/R: U = (2/R)^2/2 * l (Hermite arcs: to 1e-3)
+    np.testing.assert_allclose(e_signed, 0.5 * (2 / R) ** 2 * ref[8], rtol=2e-3)
+    p = P.copy()
+    p[2] = 0.0
+    f = kernel("curved_noflow_none", "elastic_force", mirror[:8], z, z, ref, p, 0.0, rule)
+    assert np.abs(f).max() > 1.0 / R  # clearly loaded
