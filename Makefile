@@ -1,0 +1,56 @@
+# ancfpipe: every install step lives here (CI runs `make test` on a clean clone).
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+OUT    ?= out
+JOBS   ?= 2
+
+.DEFAULT_GOAL := help
+.PHONY: help install generate check-generated build test test-fast bench report l-pipe gallery clean
+
+help:  ## list the targets
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 18
+
+$(STAMP): pyproject.toml runtime/_core.pyx $(wildcard generated/*.c generated/*.h)
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e ".[test]"
+	touch $(STAMP)
+
+install: $(STAMP)  ## create .venv and install ancfpipe (editable) with test and derive deps
+
+build: install  ## rebuild the compiled core after editing runtime/_core.pyx or generated/
+	$(PY) -m pip install -q --no-deps --no-build-isolation -e . || $(PY) -m pip install -q --no-deps -e .
+
+generate: install  ## regenerate generated/ from derive/ (deterministic), then rebuild
+	$(PY) -m derive -o generated
+	$(MAKE) build
+
+check-generated: install  ## fail if regenerating would change generated/
+	@tmp=$$(mktemp -d) && $(PY) -m derive -o $$tmp && \
+	  if diff -ru generated $$tmp; then rm -rf $$tmp; \
+	  else rm -rf $$tmp; echo "generated/ is stale: run 'make generate' and commit it" >&2; exit 1; fi
+
+test: check-generated  ## the full test suite (CI runs this; well under 15 min)
+	$(PY) -m pytest
+
+test-fast: install  ## skip the slow time integrations and the derivation tests
+	$(PY) -m pytest -m "not slow and not derive"
+
+bench: install  ## speed ratios: compiled kernels vs lambdify/NumPy, RK4 step, sweep point
+	$(PY) bench/bench_kernels.py
+	@test ! -f bench/bench_runtime.py || $(PY) bench/bench_runtime.py
+
+report: install  ## the paper's figures (same as gallery)
+	$(MAKE) gallery
+
+l-pipe: install  ## the main job: the paper's L-pipe (statics, stability, response at u = 8)
+	$(VENV)/bin/ancfpipe run runtime/scenes/l_pipe.toml -o $(OUT)/l_pipe
+
+gallery: install  ## run every shipped scene into gallery/ with an index page
+	$(VENV)/bin/ancfpipe gallery -o gallery
+
+clean:  ## remove build outputs (keeps .venv and generated/)
+	rm -rf build *.egg-info runtime/*.so runtime/_core.c .pytest_cache $(OUT)
+	find . -name __pycache__ -not -path './.venv/*' -prune -exec rm -rf {} +

@@ -1,0 +1,283 @@
+# SPDX-License-Identifier: MIT
+"""Tests of ancfpipe.scene: a valid scene and one-line errors naming the key path."""
+
+import copy
+import math
+import tomllib
+
+import numpy as np
+import pytest
+
+from ancfpipe.errors import InputError
+from ancfpipe.scene import (
+    BifurcationAnalysis,
+    ModesAnalysis,
+    Parameters,
+    ResponseAnalysis,
+    StabilityAnalysis,
+    StaticAnalysis,
+    load_scene,
+    parse_scene,
+)
+from ancfpipe.supports import Support
+from ancfpipe.units import Physical
+
+R = 2.0 / (3.0 * math.pi)
+
+VALID = """
+[geometry]
+start = [0.0, 0.0]
+heading = -90.0                 # degrees, tangent at the start (-90: along -Y)
+segments = [
+  { kind = "straight", length = 0.333333333333, elements = 4 },
+  { kind = "arc", radius = 0.212206590789, angle = 90.0, elements = 4 },  # + turns ccw
+  { kind = "straight", length = 0.333333333333, elements = 4 },
+]
+[supports]
+start = "clamped"
+end = "free"
+[parameters]
+beta = 0.5
+Pi0 = 1e4
+u = 5.0
+[excitation]
+d0 = 0.01
+omega = 17.5
+direction = "x"
+[analysis.static]
+u = [1.0, 3.0, 8.0]
+[analysis.modes]
+u = 5.0
+count = 4
+[analysis.stability]
+u_max = 12.0
+[analysis.response]
+t_end = 50.0
+record_from = 30.0
+perturb_tip = [0.0, 0.001]
+[analysis.bifurcation]
+parameter = "omega"
+start = 0.5
+stop = 100.0
+step = 0.5
+"""
+
+PHYSICAL = """
+title = "Table 1 pipe"
+[geometry]
+segments = [
+  { kind = "straight", length = 0.9, elements = 4 },
+  { kind = "arc", radius = 0.127, angle = 90.0, elements = 4 },
+  { kind = "straight", length = 0.9, elements = 4 },
+]
+[physical]
+E = 210e9
+rho_pipe = 7800
+rho_fluid = 1000
+d_outer = 0.1
+d_inner = 0.09
+U = 10
+[analysis.modes]
+"""
+
+
+def base() -> dict:
+    return tomllib.loads(VALID)
+
+
+def test_valid_scene(tmp_path):
+    path = tmp_path / "paper.toml"
+    path.write_text(VALID)
+    scene = load_scene(path)
+    pipe = scene.pipe()
+    assert scene.source == str(path) and scene.title == "paper"
+    np.testing.assert_allclose(pipe.total_length, 1.0, rtol=0, atol=1e-9)
+    assert pipe.n_elements == 12
+    np.testing.assert_allclose(pipe.nodes[-1, :2], [R + 1 / 3, -(1 / 3 + R)], rtol=0, atol=1e-9)
+    assert scene.supports == (Support(0, "clamped"), Support(12, "free"))
+    assert scene.parameters == Parameters(beta=0.5, Pi0=1e4, u=5.0)
+    assert scene.excitation.d0 == 0.01 and scene.excitation.omega == 17.5
+    assert scene.excitation.vector() == (1.0, 0.0)
+    assert list(scene.analyses) == ["static", "modes", "stability", "response", "bifurcation"]
+    assert scene.analyses["static"] == StaticAnalysis(u=(1.0, 3.0, 8.0))
+    assert scene.analyses["modes"] == ModesAnalysis(u=5.0, count=4)
+    assert scene.analyses["stability"] == StabilityAnalysis(u_min=0.0, u_max=12.0, u_step=0.25,
+                                                            tol=1e-4)
+    assert scene.analyses["response"] == ResponseAnalysis(
+        t_end=50.0, record_from=30.0, perturb_tip=(0.0, 0.001), u=5.0, dt=None, output_every=1)
+    bif = scene.analyses["bifurcation"]
+    assert isinstance(bif, BifurcationAnalysis)
+    assert (bif.parameter, bif.sampling, bif.record, bif.warm_start) == (
+        "omega", "stroboscopic", "x", True)
+    values = bif.values()
+    assert values.size == 200
+    np.testing.assert_allclose(values[[0, -1]], [0.5, 100.0], rtol=0, atol=1e-12)
+    assert scene.numerics.gauss_points == 5 and scene.numerics.newton_tol == 1e-10
+    scaled = scene.dimensionless()
+    assert (scaled.beta, scaled.Pi0, scaled.u, scaled.length) == (0.5, 1e4, 5.0, 1.0)
+    assert scene.dofmap().fixed.tolist() == [0, 1, 2, 3]
+
+
+def test_defaults_ints_for_floats_and_intermediate_supports():
+    data = base()
+    data["parameters"] = {"beta": 0, "Pi0": 10000}
+    data["supports"] = {"start": "pinned", "intermediate": [{"node": 8, "type": "pinned"}]}
+    del data["geometry"]["heading"], data["geometry"]["start"]
+    data["numerics"] = {"gauss_points": 3, "dt": 0.01, "u_step": 0.5}
+    data["analysis"] = {"stability": {"u_max": 4}, "response": {"t_end": 10}}
+    scene = parse_scene(data)
+    assert scene.parameters == Parameters(beta=0.0, Pi0=10000.0, u=0.0)
+    assert scene.supports == (Support(0, "pinned"), Support(12, "free"), Support(8, "pinned"))
+    np.testing.assert_allclose(scene.pipe().nodes[4], [0.0, -1 / 3, 0.0, -1.0], rtol=0, atol=1e-9)
+    assert scene.analyses["stability"].u_step == 0.5
+    assert scene.analyses["response"].dt == 0.01 and scene.analyses["response"].u == 0.0
+
+
+def test_physical_scene():
+    scene = parse_scene(tomllib.loads(PHYSICAL))
+    L = 1.8 + 0.127 * math.pi / 2
+    assert isinstance(scene.parameters, Physical) and scene.title == "Table 1 pipe"
+    np.testing.assert_allclose(scene.pipe_given.total_length, L, rtol=1e-14, atol=0)
+    np.testing.assert_allclose(scene.pipe().total_length, 1.0, rtol=1e-14, atol=0)
+    np.testing.assert_allclose(scene.pipe().nodes[-1, :2], [(0.127 + 0.9) / L, -(0.9 + 0.127) / L],
+                               rtol=1e-14, atol=0)
+    scaled = scene.dimensionless()
+    np.testing.assert_allclose(scaled.length, L, rtol=1e-14, atol=0)
+    np.testing.assert_allclose(scaled.beta, 8.1 / 22.92, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(scaled.Pi0, 16 * 0.0019 / 3.439e-5 * L**2, rtol=1e-12, atol=0)
+    u = math.sqrt(129.6 / (210e9 * 3.439e-5)) * 10 * L
+    np.testing.assert_allclose(scaled.u, u, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(scene.analyses["modes"].u, u, rtol=1e-12, atol=0)
+
+
+def set_key(path: str, value):
+    """Return a modifier that sets data[a][b]... (integers index arrays)."""
+    def apply(data):
+        keys = [int(k) if k.isdigit() else k for k in path.split(".")]
+        target = data
+        for key in keys[:-1]:
+            target = target.setdefault(key, {}) if isinstance(key, str) else target[key]
+        target[keys[-1]] = value
+    return apply
+
+
+def drop_key(path: str):
+    def apply(data):
+        keys = [int(k) if k.isdigit() else k for k in path.split(".")]
+        target = data
+        for key in keys[:-1]:
+            target = target[key]
+        del target[keys[-1]]
+    return apply
+
+
+MISTAKES = [
+    # (id, modifier, key path expected in the message, further expected text)
+    ("unknown top key", set_key("anaylsis", {}), "anaylsis", "did you mean 'analysis'"),
+    ("unknown segment key", set_key("geometry.segments.0.lenght", 1.0),
+     "geometry.segments[0].lenght", "did you mean 'length'"),
+    ("key of another kind", set_key("geometry.segments.0.radius", 1.0),
+     "geometry.segments[0].radius", "valid keys here: kind, length, elements"),
+    ("string for number", set_key("geometry.segments.0.length", "0.33"),
+     "geometry.segments[0].length", "expected a number, got a string"),
+    ("bool for number", set_key("parameters.beta", True), "parameters.beta", "got a boolean"),
+    ("empty segments", set_key("geometry.segments", []), "geometry.segments", "is empty"),
+    ("unknown segment kind", set_key("geometry.segments.1.kind", "bend"),
+     "geometry.segments[1].kind", "expected one of: straight, arc"),
+    ("negative length", set_key("geometry.segments.0.length", -0.3),
+     "geometry.segments[0].length", "> 0"),
+    ("zero radius", set_key("geometry.segments.1.radius", 0.0),
+     "geometry.segments[1].radius", "> 0"),
+    ("zero angle", set_key("geometry.segments.1.angle", 0), "geometry.segments[1].angle",
+     "0 < |angle| < 360"),
+    ("zero elements", set_key("geometry.segments.2.elements", 0),
+     "geometry.segments[2].elements", ">= 1"),
+    ("float elements", set_key("geometry.segments.2.elements", 2.5),
+     "geometry.segments[2].elements", "expected an integer"),
+    ("beta = 1", set_key("parameters.beta", 1.0), "parameters.beta", "[0, 1)"),
+    ("beta < 0", set_key("parameters.beta", -0.1), "parameters.beta", "[0, 1)"),
+    ("Pi0 = 0", set_key("parameters.Pi0", 0), "parameters.Pi0", "(0, inf)"),
+    ("Pi0 missing", drop_key("parameters.Pi0"), "parameters.Pi0", "is missing"),
+    ("intermediate node", set_key("supports.intermediate", [{"node": 13, "type": "pinned"}]),
+     "supports.intermediate[0].node", "expected a node index in 0..12"),
+    ("intermediate type", set_key("supports.intermediate", [{"node": 6, "type": "roller"}]),
+     "supports.intermediate[0].type", "expected one of: clamped, pinned"),
+    ("support clash", set_key("supports.intermediate", [{"node": 0, "type": "pinned"}]),
+     "supports.intermediate[0].node", "already has the 'clamped' support of supports.start"),
+    ("unknown end type", set_key("supports.end", "fixed"), "supports.end", "expected one of"),
+    ("not held", set_key("supports.start", "free"), "supports", "the pipe is not held"),
+    ("both parameter tables", set_key("physical", {"E": 1.0}), "parameters", "both are given"),
+    ("no parameter table", drop_key("parameters"), "parameters", "neither is given"),
+    ("stop < start", set_key("analysis.bifurcation.stop", 0.1), "analysis.bifurcation.stop",
+     "stop >= start"),
+    ("step = 0", set_key("analysis.bifurcation.step", 0.0), "analysis.bifurcation.step",
+     "(0, inf)"),
+    ("unknown sweep", set_key("analysis.bifurcation.parameter", "d0"),
+     "analysis.bifurcation.parameter", "expected one of: omega, u"),
+    ("omega sweep unforced", drop_key("excitation"), "analysis.bifurcation.parameter",
+     "needs an [excitation] table"),
+    ("record_from > t_end", set_key("analysis.response.record_from", 60.0),
+     "analysis.response.record_from", "record_from <= t_end"),
+    ("bad direction", set_key("excitation.direction", "z"), "excitation.direction",
+     "\"x\", \"y\" or an angle"),
+    ("bool direction", set_key("excitation.direction", False), "excitation.direction",
+     "got a boolean"),
+    ("unknown analysis", set_key("analysis.statics", {}), "analysis.statics",
+     "did you mean 'static'"),
+    ("missing u_max", drop_key("analysis.stability.u_max"), "analysis.stability.u_max",
+     "is missing"),
+    ("too many modes", set_key("analysis.modes.count", 100), "analysis.modes.count",
+     "48 free coordinates"),
+    ("bad static u", set_key("analysis.static.u", [1.0, "fast"]), "analysis.static.u[1]",
+     "expected a number"),
+    ("infinite value", set_key("excitation.omega", math.inf), "excitation.omega", "finite"),
+    ("gauss points", set_key("numerics.gauss_points", 0), "numerics.gauss_points", "1..20"),
+    ("end mismatch", set_key("geometry.end", [0.5, -0.5]), "geometry.end", "the chain ends at"),
+    ("length not 1", set_key("geometry.segments.2.length", 1.0), "geometry.segments",
+     "total length of a dimensionless scene must be 1"),
+    ("self crossing", set_key("geometry.segments.1.angle", 300.0), "geometry.segments",
+     "crosses itself"),
+    ("physical diameters", lambda d: d.update(
+        {"physical": {"E": 210e9, "rho_pipe": 7800, "rho_fluid": 0, "d_outer": 0.1,
+                      "d_inner": 0.1}}) or d.pop("parameters"),
+     "physical.d_inner", "smaller than d_outer"),
+    ("segment not a table", set_key("geometry.segments.0", 3), "geometry.segments[0]",
+     "must be a table"),
+]
+
+
+@pytest.mark.parametrize("modify, path, text", [m[1:] for m in MISTAKES],
+                         ids=[m[0] for m in MISTAKES])
+def test_mistakes(modify, path, text):
+    data = copy.deepcopy(base())
+    modify(data)
+    with pytest.raises(InputError) as info:
+        parse_scene(data, source="case.toml")
+    msg = str(info.value)
+    assert "\n" not in msg
+    assert msg.startswith(f"case.toml: {path}: "), msg
+    assert text in msg, msg
+    assert info.value.field == path and info.value.source == "case.toml"
+
+
+def test_toml_syntax_error_reports_line_and_column(tmp_path):
+    path = tmp_path / "broken.toml"
+    path.write_text("[geometry]\nstart = [0.0, 0.0]\nheading = \n")
+    with pytest.raises(InputError) as info:
+        load_scene(path)
+    msg = str(info.value)
+    assert msg.startswith(f"{path}: TOML syntax: ") and "line 3, column" in msg, msg
+    assert "\n" not in msg
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(InputError, match=r"file: cannot read it \(FileNotFoundError"):
+        load_scene(tmp_path / "nope.toml")
+
+
+def test_no_source_omits_prefix():
+    data = base()
+    data["parameters"]["Pi0"] = -1.0
+    with pytest.raises(InputError) as info:
+        parse_scene(data)
+    assert str(info.value).startswith("parameters.Pi0: must be in (0, inf), got -1.0; ")
