@@ -1,0 +1,182 @@
+# SPDX-License-Identifier: MIT
+"""Time integration of eq. (5) with the paper's fixed-step RK4, the whole loop in C.
+
+The step is checked against the RK4 stability region for every eigenvalue of the linearised
+system at the start state (MODEL.md point 11: |lambda|max grows with Pi0 and the mesh, and
+RK4 is stable up to about 2.83/|lambda|max). Time is dimensionless (tau of eq. 4).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+
+from .eigen import spectrum
+from .errors import ComputationError, InputError
+from .model import Model
+
+log = logging.getLogger("ancfpipe")
+BLOW_UP = 1e6  # |coordinate| or |rate| beyond this stops the run (pipe length is 1)
+
+
+def rk4_amplification(z: np.ndarray) -> np.ndarray:
+    """|R(z)| of classical RK4, R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24."""
+    return np.abs(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24)
+
+
+def rk4_step_limit(lam: np.ndarray) -> float:
+    """Largest h with |R(h lambda)| <= 1 for every stable eigenvalue lambda (bisection).
+
+    Eigenvalues with Re lambda >= 0 (neutral or physically unstable modes) are held to the
+    imaginary-axis limit 2 sqrt(2)/|lambda|; they are never the stiff ones.
+    """
+    lam = lam[np.abs(lam) > 1e-12]
+    stiff = lam[np.abs(lam) >= 0.05 * np.abs(lam).max()]
+    h_max = np.inf
+    for z in stiff:
+        if z.real >= 0:
+            h_max = min(h_max, 2 * math.sqrt(2) / abs(z))
+            continue
+        lo, hi = 0.0, 3.0 / abs(z)
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            if rk4_amplification(np.array(mid * z)) <= 1.0 + 1e-12:
+                lo = mid
+            else:
+                hi = mid
+        h_max = min(h_max, lo)
+    return float(h_max)
+
+
+@dataclass(frozen=True)
+class StepChoice:
+    """The time step and why.
+
+    Attributes:
+        dt: step used. dt_max: RK4 stability limit at the start state. rho: |lambda|max.
+        stiffness: |lambda|max / smallest nonzero |lambda|. note: a sentence for the user.
+    """
+
+    dt: float
+    dt_max: float
+    rho: float
+    stiffness: float
+    note: str
+
+
+def choose_step(model: Model, q_free: np.ndarray, dt: float | None = None,
+                safety: float = 0.8, period: float | None = None) -> StepChoice:
+    """Default step safety * dt_max (a divisor of ``period`` if given); refuse dt > dt_max."""
+    lam = spectrum(model, q_free).lam
+    mag = np.abs(lam)
+    rho = float(mag.max())
+    low = float(mag[mag > 1e-9 * rho].min())
+    dt_max = rk4_step_limit(lam)
+    if dt is not None:
+        if dt > dt_max:
+            raise InputError("dt", f"{dt:.4g} is above the RK4 stability limit {dt_max:.4g} "
+                             f"(|lambda|max = {rho:.4g})",
+                             f"use dt <= {dt_max:.4g}, or leave dt out for {safety} of the limit")
+        step = float(dt)
+    else:
+        step = safety * dt_max
+    if period is not None:
+        step = period / math.ceil(period / step - 1e-9)
+    ratio = rho / low
+    note = (f"RK4 step {step:.3g} (limit {dt_max:.3g}, |lambda|max {rho:.3g})")
+    if ratio > 1e3:
+        note += (f"; stiff: |lambda|max/|lambda|min = {ratio:.3g}, the step is set by the axial "
+                 f"(Pi0) modes, {2 * math.pi / (low * step):.3g} steps per slowest period")
+    log.info(note)
+    return StepChoice(step, dt_max, rho, ratio, note)
+
+
+@dataclass(frozen=True)
+class Response:
+    """A time history.
+
+    Attributes:
+        t: (n,) times of the recorded samples.
+        tip: (n, 2) tip position (X, Y) in the moving frame; tip_rate: (n, 2) its velocity.
+        snap_t, snaps: times and full coordinates (k, n_coords) of snapshots (may be empty).
+        y: final state [q_free, qd_free]; t_final: its time. step: the StepChoice.
+    """
+
+    t: np.ndarray
+    tip: np.ndarray
+    tip_rate: np.ndarray
+    snap_t: np.ndarray
+    snaps: np.ndarray
+    y: np.ndarray
+    t_final: float
+    step: StepChoice
+
+
+def _tip_slots(model: Model) -> tuple[np.ndarray, np.ndarray]:
+    """Positions in y of the tip's x and y coordinates (-1 where fixed)."""
+    pos = -np.ones(model.pipe.n_coords, dtype=int)
+    pos[model.free] = np.arange(model.n_free)
+    i = 4 * model.pipe.tip_node
+    return pos[i:i + 2], model.q0[i:i + 2]
+
+
+def simulate(model: Model, y0: np.ndarray, t_end: float, t0: float = 0.0,
+             dt: float | None = None, record_from: float | None = None, every: int = 1,
+             snap_every: int = 0, period: float | None = None,
+             step: StepChoice | None = None) -> Response:
+    """Integrate eq. (5) from y0 = [q_free, qd_free] at t0 to t_end with fixed-step RK4.
+
+    Records the tip every ``every`` steps and full snapshots every ``snap_every`` steps from
+    ``record_from`` on. Raises ComputationError on blow-up (non-finite or |y| > 1e6).
+    """
+    n = model.n_free
+    y0 = np.array(y0, dtype=float)
+    if y0.shape != (2 * n,):
+        raise ValueError(f"y0 needs {2 * n} values")
+    if step is None:
+        step = choose_step(model, y0[:n], dt, period=period)
+    h = step.dt
+    nsteps = int(round((t_end - t0) / h))
+    rec = 0 if record_from is None else max(0, int(math.ceil((record_from - t0) / h - 1e-9)))
+    slots, fixed = _tip_slots(model)
+    watch = np.array([s for s in slots if s >= 0] + [n + s for s in slots if s >= 0], np.intp)
+    rhs = model.first_order()
+    tw, W, S, y, done, ok = rhs.rk4(y0, t0, h, nsteps, watch, every, snap_every, rec, BLOW_UP)
+    if not ok:
+        raise ComputationError(
+            f"time integration blew up at t = {t0 + done * h:.6g} (state non-finite or beyond "
+            f"{BLOW_UP:.0e}) with dt = {h:.4g} (RK4 limit {step.dt_max:.4g} at the start); "
+            "the motion may be unbounded (check u and d0) or the step too large")
+    tip = np.tile(fixed, (tw.size, 1)).astype(float)
+    rate = np.zeros_like(tip)
+    k = 0
+    for c in range(2):
+        if slots[c] >= 0:
+            tip[:, c] = W[:, k]
+            k += 1
+    for c in range(2):
+        if slots[c] >= 0:
+            rate[:, c] = W[:, k]
+            k += 1
+    snaps = (np.array([model.full(s[:n]) for s in S]) if len(S)
+             else np.zeros((0, model.pipe.n_coords)))
+    snap_t = t0 + h * (rec + snap_every * np.arange(len(S))) if snap_every else np.zeros(0)
+    return Response(tw, tip, rate, snap_t, snaps, y, t0 + done * h, step)
+
+
+def tip_perturbation(model: Model, q_free: np.ndarray, dtip: tuple[float, float]) -> np.ndarray:
+    """q_free plus the static shape (K_T^-1 of tip loads) that moves the tip by ``dtip``."""
+    slots, _ = _tip_slots(model)
+    if np.any(slots < 0):
+        raise InputError("analysis.response.perturb_tip", "the tip position is held by a support",
+                         "perturb a free end, or leave perturb_tip out")
+    K = model.static_tangent(q_free)
+    F = np.zeros((model.n_free, 2))
+    F[slots[0], 0] = F[slots[1], 1] = 1.0
+    D = sla.solve(K, F)
+    coef = sla.solve(D[slots], np.asarray(dtip, float))
+    return q_free + D @ coef
