@@ -1,0 +1,37 @@
+# SPDX-License-Identifier: MIT
+"""Models of the benchmark cases (built in code so each test states its own mesh)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ancfpipe import units
+from ancfpipe.geometry import l_pipe, paper_l_pipe, straight_pipe
+from ancfpipe.model import Model, Parameters
+from ancfpipe.supports import Support
+
+TABLE1 = units.Physical(E=210e9, rho_pipe=7800.0, rho_fluid=0.0, d_outer=0.1, d_inner=0.09)
+TABLE1_L = 0.9 + 0.9 + 0.127 * np.pi / 2
+
+
+def straight_cantilever(beta: float, elements: int = 12, **kw) -> Model:
+    return Model(straight_pipe(1.0, elements), (Support(0, "clamped"),),
+                 Parameters(beta=beta, Pi0=1e4, **kw), flow=True)
+
+
+def l_cantilever(beta: float = 0.5, per_segment: int = 4, **kw) -> Model:
+    return Model(paper_l_pipe(per_segment), (Support(0, "clamped"),),
+                 Parameters(beta=beta, Pi0=1e4, **kw), flow=True, base=kw.get("d0", 0) != 0)
+
+
+def pinned_pinned(beta: float = 0.5, elements: int = 12) -> Model:
+    pipe = straight_pipe(1.0, elements)
+    return Model(pipe, (Support(0, "pinned"), Support(pipe.tip_node, "pinned")),
+                 Parameters(beta=beta, Pi0=1e4), flow=True)
+
+
+def table1(per_straight: int = 8, per_arc: int = 4) -> Model:
+    d = units.to_dimensionless(TABLE1, TABLE1_L)
+    pipe = l_pipe(0.9 / TABLE1_L, 0.127 / TABLE1_L, 0.9 / TABLE1_L,
+                  elements=(per_straight, per_arc, per_straight))
+    return Model(pipe, (Support(0, "clamped"),), Parameters(beta=0.0, Pi0=d.Pi0))
