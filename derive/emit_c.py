@@ -143,6 +143,8 @@ def lower(variant: lagrange.Variant, k: lagrange.KernelExpr) -> LoweredKernel:
     pro = [f"(void){a};" for a in ARGS[1:] if a not in used_args]
     if needs_l:
         pro.append("const double l = ref[8];")
+        if any("il" in _words(line) for line in body):
+            pro.append("const double il = 1.0 / l;")
     pro += [f"const double {p.name} = p[{p.c_enum}];" for p in params]
     pro.append(f"for (int i = 0; i < {k.size}; ++i) out[i] = 0.0;")
     text = "\n".join(head + [sig, "{"] + ["    " + s for s in pro + body] + ["}"]) + "\n"
@@ -156,14 +158,16 @@ def _words(s: str) -> set[str]:
 
 
 def _shape_lines(need: set[sp.Symbol], printer: KernelPrinter) -> list[str]:
+    """Shape-function values at xi, in Horner form with il = 1/l (no division in the loop)."""
     groups = ((kin.N, shape.hermite()), (kin.dN, shape.hermite_dx(1)), (kin.ddN, shape.hermite_dx(2)))
-    names = {shape.xi: "xi", shape.l: "l"}
-    p = KernelPrinter(names)
+    il = sp.Symbol("il", positive=True)
+    p = KernelPrinter({shape.xi: "xi", shape.l: "l", il: "il"})
     lines = []
     for syms, polys in groups:
         for s, f in zip(syms, polys):
             if s in need:
-                lines.append(f"const double {s} = {p.doprint(sp.horner(f, wrt=shape.xi))};")
+                g = sp.expand(f.subs(shape.l, 1 / il))
+                lines.append(f"const double {s} = {p.doprint(sp.horner(g, wrt=shape.xi))};")
     del printer
     return lines
 

@@ -10,8 +10,32 @@ from . import kinematics as kin
 from .params import OTHER_SYMBOLS, PARAMS
 
 
+def _latex_names() -> dict:
+    """Readable LaTeX for the point quantities (r', r'', v, ...)."""
+    names = {}
+    for c, ax in enumerate("xy"):
+        names[kin.rp[c]] = f"r'_{ax}"
+        names[kin.rpp[c]] = f"r''_{ax}"
+        names[lagrange.v[c]] = f"v_{ax}"
+        names[lagrange.rpd[c]] = f"\\dot r'_{ax}"
+        names[lagrange.acc[c]] = f"a_{ax}"
+        names[lagrange.r0p[c]] = f"r'_{{0{ax}}}"
+        names[lagrange.r0pp[c]] = f"r''_{{0{ax}}}"
+        names[lagrange.wbd[c]] = f"\\dot w_{{b{ax}}}"
+        names[lagrange.wbdd[c]] = f"\\ddot w_{{b{ax}}}"
+    for i in range(8):
+        names[kin.q[i]] = f"q_{{{i}}}"
+        names[kin.qd[i]] = f"\\dot q_{{{i}}}"
+        names[kin.qdd[i]] = f"\\ddot q_{{{i}}}"
+        names[kin.q0[i]] = f"q_{{0,{i}}}"
+    return {k: "{" + v + "}" for k, v in names.items()}  # braces: r'_x^2 is ambiguous
+
+
+_NAMES = _latex_names()
+
+
 def _tex(e) -> str:
-    return sp.latex(e, mul_symbol=None)
+    return sp.latex(e, mul_symbol=None, symbol_names=_NAMES)
 
 
 def _block_form(vec: sp.Matrix) -> str:
@@ -103,7 +127,7 @@ def derivation_md(banner: str, counts: dict) -> str:
             "next on assembly; only the free (downstream) end keeps it. At a supported end it "
             "acts on fixed coordinates only.", "",
             "### outflow_energy (4th term of eq. 1)", "",
-            f"$\\partial(v_F - v_P)/\\partial\\dot q$ = {_tex(g.outflow_energy)}: "
+            f"$\\partial(v_F - v_P)/\\partial\\dot q = {_tex(g.outflow_energy)}$: "
             "the term vanishes.", "",
             "### Base velocity terms", "",
             "$\\int_0^l (\\text{all } \\dot w_b \\text{ terms}) dx + [\\dots]_0^l$ = "
