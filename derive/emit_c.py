@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import sympy as sp
@@ -126,7 +127,8 @@ def lower(variant: lagrange.Variant, k: lagrange.KernelExpr) -> LoweredKernel:
         body += lines
         body += [f"out[{idx}] += {printer.doprint(e)};" for (idx, _), e in zip(bound, reduced)]
 
-    used_args = {a for a in ARGS if any(f"{a}[" in s or f"{a}->" in s for s in body)}
+    used_args = {a for a in ARGS
+                 if any(re.search(rf"\b{a}(\[|->)", line) for line in body)}
     needs_l = any("wl" in s or "l" in _words(s) for s in body)
     if needs_l:
         used_args.add("ref")
@@ -152,8 +154,6 @@ def lower(variant: lagrange.Variant, k: lagrange.KernelExpr) -> LoweredKernel:
 
 
 def _words(s: str) -> set[str]:
-    import re
-
     return set(re.findall(r"[A-Za-z_][A-Za-z_0-9]*", s))
 
 
