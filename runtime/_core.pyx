@@ -268,6 +268,40 @@ cdef inline void _band_cholesky_solve(const double *ub, int kb, int n, double *x
         x[i] = s / ub[kb * n + i]
 
 
+cdef inline void _band_lu(double *ab, int kb, int n) noexcept nogil:
+    """In-place LU without pivoting of a band matrix ab[(kb + i - j) * n + j] (diagonally
+    dominated here: the mass term dominates the HHT iteration matrix)."""
+    cdef int k, i, j, i1, j1
+    cdef double piv, lik
+    for k in range(n):
+        piv = ab[kb * n + k]
+        i1 = k + kb if k + kb < n - 1 else n - 1
+        for i in range(k + 1, i1 + 1):
+            lik = ab[(kb + i - k) * n + k] / piv
+            ab[(kb + i - k) * n + k] = lik
+            j1 = k + kb if k + kb < n - 1 else n - 1
+            for j in range(k + 1, j1 + 1):
+                ab[(kb + i - j) * n + j] -= lik * ab[(kb + k - j) * n + j]
+
+
+cdef inline void _band_lu_solve(const double *ab, int kb, int n, double *x) noexcept nogil:
+    """Solve L U x = b in place after _band_lu (L unit lower)."""
+    cdef int i, j, j0, j1
+    cdef double s
+    for i in range(n):
+        j0 = i - kb if i > kb else 0
+        s = x[i]
+        for j in range(j0, i):
+            s -= ab[(kb + i - j) * n + j] * x[j]
+        x[i] = s
+    for i in range(n - 1, -1, -1):
+        j1 = i + kb if i + kb < n - 1 else n - 1
+        s = x[i]
+        for j in range(i + 1, j1 + 1):
+            s -= ab[(kb + i - j) * n + j] * x[j]
+        x[i] = s / ab[kb * n + i]
+
+
 cdef class FirstOrder:
     """y' = f(t, y) for y = [q_free, qd_free]: M a = -(C qd + K q + N(q) + b w_b_dd(t)) (eq. 5).
 
@@ -276,6 +310,7 @@ cdef class FirstOrder:
         free: free coordinate indices (sorted); the others keep q_fixed and zero rate.
         q_full0: full coordinates holding the fixed values.
         mass_chol: upper banded Cholesky factor of M_ff, shape (kb + 1, nf).
+        m_band: M_ff in band storage (2 kb + 1, nf), for the implicit (HHT) steps.
         c_band, k_band: C_ff and K_ff (flow) in band storage, shape (2 kb + 1, nf).
         load: constant load on the free coordinates (K_fc q_c: the fixed coordinates' pull).
         base: base inertia vector on the free coordinates (times w_b_dd(t)), or zeros.
@@ -284,7 +319,8 @@ cdef class FirstOrder:
     cdef Assembly asm
     cdef Py_ssize_t[::1] free
     cdef double[::1] qfull, qdfull, fel, load, base, work
-    cdef double[:, ::1] mchol, cband, kband
+    cdef double[:, ::1] mchol, cband, kband, mband
+    cdef Py_ssize_t[::1] pos
     cdef public int nf, kb
     cdef double d0, omega
     cdef int has_c, has_base
@@ -292,7 +328,8 @@ cdef class FirstOrder:
 
     def __cinit__(self, Assembly asm, Py_ssize_t[::1] free, double[::1] q_full0,
                   double[:, ::1] mass_chol, double[:, ::1] c_band, double[:, ::1] k_band,
-                  double[::1] load, double[::1] base, bint has_c, bint has_base):
+                  double[::1] load, double[::1] base, bint has_c, bint has_base,
+                  double[:, ::1] m_band):
         self.asm, self.free = asm, free
         self.nf = free.shape[0]
         self.kb = mass_chol.shape[0] - 1
@@ -304,7 +341,10 @@ cdef class FirstOrder:
         self.qdfull = np.zeros(asm.n)
         self.fel = np.zeros(asm.n)
         self.work = np.zeros(self.nf)
-        self.mchol, self.cband, self.kband = mass_chol, c_band, k_band
+        self.mchol, self.cband, self.kband, self.mband = mass_chol, c_band, k_band, m_band
+        pos = np.full(asm.n, -1, dtype=np.intp)
+        pos[np.asarray(free)] = np.arange(self.nf)
+        self.pos = pos
         self.load, self.base = load, base
         self.has_c, self.has_base = has_c, has_base
         self.d0 = asm.p[AP_P_D0]
@@ -403,3 +443,156 @@ cdef class FirstOrder:
                         break
         done = s + 1 if nsteps > 0 else 0
         return (times_w[:nw], watched[:nw], snaps[:ns], y_np, done, bool(ok))
+
+    cdef void forces(self, double t, const double *q, double *F) noexcept nogil:
+        """F = K_u q + load + f_el(q) + b w_b_dd(t) on the free coordinates (all but M a, C v)."""
+        cdef int i, nf = self.nf
+        cdef double wbdd
+        for i in range(nf):
+            self.qfull[self.free[i]] = q[i]
+        self.asm._vector(5, &self.qfull[0], &self.qdfull[0], &self.qdfull[0], t, &self.fel[0])
+        for i in range(nf):
+            F[i] = self.fel[self.free[i]] + self.load[i]
+        if self.has_base:
+            wbdd = -self.d0 * self.omega * self.omega * sin(self.omega * t)
+            for i in range(nf):
+                F[i] += self.base[i] * wbdd
+        _band_matvec_add(&self.kband[0, 0], self.kb, nf, q, F)
+
+    cdef void tangent_band(self, const double *q, double cm, double cc, double ck,
+                           double *J) noexcept nogil:
+        """J = cm M + cc C + ck (K_u + K_el(q)) on the free coordinates, band storage."""
+        cdef int i, j, e, a, b, ia, jb, kb = self.kb, nf = self.nf, rows = 2 * self.kb + 1
+        cdef double buf[64]
+        cdef double qe[8]
+        cdef ap_kernel *f
+        for i in range(rows * nf):
+            J[i] = cm * (&self.mband[0, 0])[i] + ck * (&self.kband[0, 0])[i]
+            if self.has_c:
+                J[i] += cc * (&self.cband[0, 0])[i]
+        for i in range(nf):
+            self.qfull[self.free[i]] = q[i]
+        for e in range(self.asm.n_el):
+            f = _slot(self.asm.var[e], 6)
+            for a in range(8):
+                qe[a] = self.qfull[self.asm.dofs[e, a]]
+            f(buf, qe, qe, qe, &self.asm.refs[e, 0], &self.asm.p[0], 0.0, &self.asm.rule)
+            for a in range(8):
+                ia = self.pos[self.asm.dofs[e, a]]
+                if ia < 0:
+                    continue
+                for b in range(8):
+                    jb = self.pos[self.asm.dofs[e, b]]
+                    if jb >= 0:
+                        J[(kb + ia - jb) * nf + jb] += ck * buf[8 * a + b]
+
+    def hht(self, double[::1] y0, double t0, double dt, long nsteps, Py_ssize_t[::1] watch,
+            long watch_every, long snap_every, long record_from, double bound,
+            double alpha=-0.1, double tol=1e-10, int max_iter=12):
+        """HHT-alpha (Hilber-Hughes-Taylor) with Newton on the accelerations; no Python per step.
+
+        alpha in [-1/3, 0]: gamma = 1/2 - alpha, beta = (1 - alpha)^2 / 4; second order,
+        unconditionally stable for linear systems, damps the stiff axial modes. Newton stops
+        when max |delta q| <= tol (dimensionless lengths). Same records and result as rk4,
+        plus (newton_iterations_total, worst_iterations) and ok = False also on a Newton
+        failure.
+        """
+        cdef int n = self.nf, m = 2 * self.nf, i, it, rows = 2 * self.kb + 1
+        cdef double gam = 0.5 - alpha, bet = 0.25 * (1.0 - alpha) * (1.0 - alpha)
+        cdef long s, nw = 0, ns = 0, total_it = 0
+        cdef int worst = 0
+        cdef long n_rec = nsteps - record_from if nsteps > record_from else 0
+        cdef long cap_w = n_rec // watch_every + 1 if watch_every > 0 else 0
+        cdef long cap_s = n_rec // snap_every + 1 if snap_every > 0 else 0
+        cdef int nwatch = watch.shape[0]
+        watched = np.empty((cap_w, nwatch))
+        snaps = np.empty((cap_s, m))
+        times_w = np.empty(cap_w)
+        cdef double[:, ::1] W = watched
+        cdef double[:, ::1] S = snaps
+        cdef double[::1] TW = times_w
+        y_np = np.array(y0, dtype=float)
+        cdef double[::1] y = y_np
+        cdef double[::1] a = np.zeros(n), a_new = np.zeros(n), q = np.zeros(n), v = np.zeros(n)
+        cdef double[::1] F = np.zeros(n), G_old = np.zeros(n), R = np.zeros(n)
+        cdef double[::1] Jb = np.zeros(rows * n)
+        cdef double t = t0, h = dt, dq, dqmax, h2 = dt * dt
+        cdef bint ok = True
+        # initial acceleration: M a0 = -(C v0 + F(q0, t0))
+        with nogil:
+            self.forces(t0, &y[0], &F[0])
+            for i in range(n):
+                G_old[i] = F[i]
+                a[i] = 0.0
+            if self.has_c:
+                _band_matvec_add(&self.cband[0, 0], self.kb, n, &y[n], &G_old[0])
+            for i in range(n):
+                a[i] = -G_old[i]
+            _band_cholesky_solve(&self.mchol[0, 0], self.kb, n, &a[0])
+            for s in range(nsteps):
+                if s >= record_from:
+                    if watch_every > 0 and (s - record_from) % watch_every == 0:
+                        TW[nw] = t
+                        for i in range(nwatch):
+                            W[nw, i] = y[watch[i]]
+                        nw += 1
+                    if snap_every > 0 and (s - record_from) % snap_every == 0:
+                        for i in range(m):
+                            S[ns, i] = y[i]
+                        ns += 1
+                for i in range(n):  # predictor: a_new = a_n
+                    a_new[i] = a[i]
+                for it in range(max_iter):
+                    for i in range(n):
+                        q[i] = y[i] + h * y[n + i] + h2 * ((0.5 - bet) * a[i] + bet * a_new[i])
+                        v[i] = y[n + i] + h * ((1.0 - gam) * a[i] + gam * a_new[i])
+                    self.forces(t + h, &q[0], &F[0])
+                    # R = M a_new + (1 + alpha)(C v + F_{n+1}) - alpha G_n
+                    for i in range(n):
+                        R[i] = (1.0 + alpha) * F[i] - alpha * G_old[i]
+                    for i in range(n):
+                        F[i] = 0.0
+                    if self.has_c:
+                        _band_matvec_add(&self.cband[0, 0], self.kb, n, &v[0], &F[0])
+                    for i in range(n):
+                        R[i] += (1.0 + alpha) * F[i]
+                    _band_matvec_add(&self.mband[0, 0], self.kb, n, &a_new[0], &R[0])
+                    self.tangent_band(&q[0], 1.0, (1.0 + alpha) * gam * h,
+                                      (1.0 + alpha) * bet * h2, &Jb[0])
+                    _band_lu(&Jb[0], self.kb, n)
+                    _band_lu_solve(&Jb[0], self.kb, n, &R[0])
+                    dqmax = 0.0
+                    for i in range(n):
+                        a_new[i] -= R[i]
+                        dq = fabs(bet * h2 * R[i])
+                        if dq > dqmax or not isfinite(dq):
+                            dqmax = dq if isfinite(dq) else 1e300
+                    total_it += 1
+                    if dqmax <= tol:
+                        break
+                if it + 1 > worst:
+                    worst = it + 1
+                if dqmax > tol:
+                    ok = False
+                    break
+                # accept: state, and G_n = C v + F for the next step
+                for i in range(n):
+                    q[i] = y[i] + h * y[n + i] + h2 * ((0.5 - bet) * a[i] + bet * a_new[i])
+                    v[i] = y[n + i] + h * ((1.0 - gam) * a[i] + gam * a_new[i])
+                self.forces(t + h, &q[0], &G_old[0])
+                if self.has_c:
+                    _band_matvec_add(&self.cband[0, 0], self.kb, n, &v[0], &G_old[0])
+                for i in range(n):
+                    y[i] = q[i]
+                    y[n + i] = v[i]
+                    a[i] = a_new[i]
+                t = t0 + (s + 1) * h
+                for i in range(m):
+                    if not isfinite(y[i]) or fabs(y[i]) > bound:
+                        ok = False
+                        break
+                if not ok:
+                    break
+        done = s + 1 if nsteps > 0 else 0
+        return (times_w[:nw], watched[:nw], snaps[:ns], y_np, done, bool(ok),
+                (int(total_it), int(worst)))

@@ -69,13 +69,33 @@ class StepChoice:
 
 
 def choose_step(model: Model, q_free: np.ndarray, dt: float | None = None,
-                safety: float = 0.8, period: float | None = None) -> StepChoice:
-    """Default step safety * dt_max (a divisor of ``period`` if given); refuse dt > dt_max."""
-    lam = spectrum(model, q_free).lam
+                safety: float = 0.8, period: float | None = None, integrator: str = "rk4",
+                steps_per_period: int = 40) -> StepChoice:
+    """Choose the step: RK4 at safety * dt_max (dt > dt_max refused); HHT by accuracy.
+
+    HHT: 2 pi / (steps_per_period * omega_fast), omega_fast the larger of the 4th lowest |w|
+    and twice the forcing frequency. With ``period`` the step divides it exactly.
+    """
+    spec = spectrum(model, q_free)
+    lam = spec.lam
     mag = np.abs(lam)
     rho = float(mag.max())
     low = float(mag[mag > 1e-9 * rho].min())
     dt_max = rk4_step_limit(lam)
+    if integrator == "hht":
+        fast = float(np.sort(np.abs(spec.w))[min(3, spec.w.size - 1)])
+        if period is not None:
+            fast = max(fast, 2.0 * 2 * math.pi / period)
+        step = float(dt) if dt is not None else 2 * math.pi / (steps_per_period * fast)
+        if period is not None:
+            step = period / math.ceil(period / step - 1e-9)
+        note = (f"HHT step {step:.3g} ({2 * math.pi / (fast * step):.3g} steps per period of "
+                f"omega = {fast:.3g}; the RK4 limit would be {dt_max:.3g})")
+        log.info(note)
+        return StepChoice(step, math.inf, rho, rho / low, note)
+    if integrator != "rk4":
+        raise InputError("numerics.integrator", f"unknown integrator {integrator!r}",
+                         'use "rk4" or "hht"')
     if dt is not None:
         if dt > dt_max:
             raise InputError("dt", f"{dt:.4g} is above the RK4 stability limit {dt_max:.4g} "
@@ -127,8 +147,11 @@ def _tip_slots(model: Model) -> tuple[np.ndarray, np.ndarray]:
 def simulate(model: Model, y0: np.ndarray, t_end: float, t0: float = 0.0,
              dt: float | None = None, record_from: float | None = None, every: int = 1,
              snap_every: int = 0, period: float | None = None,
-             step: StepChoice | None = None) -> Response:
-    """Integrate eq. (5) from y0 = [q_free, qd_free] at t0 to t_end with fixed-step RK4.
+             step: StepChoice | None = None, integrator: str = "rk4",
+             hht_alpha: float = -0.05, steps_per_period: int = 40) -> Response:
+    """Integrate eq. (5) from y0 = [q_free, qd_free] at t0 to t_end with a fixed step.
+
+    ``integrator``: "rk4" (the paper's) or "hht" (implicit HHT-alpha, Newton to 1e-10 in q).
 
     Records the tip every ``every`` steps and full snapshots every ``snap_every`` steps from
     ``record_from`` on. Raises ComputationError on blow-up (non-finite or |y| > 1e6).
@@ -138,14 +161,24 @@ def simulate(model: Model, y0: np.ndarray, t_end: float, t0: float = 0.0,
     if y0.shape != (2 * n,):
         raise ValueError(f"y0 needs {2 * n} values")
     if step is None:
-        step = choose_step(model, y0[:n], dt, period=period)
+        step = choose_step(model, y0[:n], dt, period=period, integrator=integrator,
+                           steps_per_period=steps_per_period)
     h = step.dt
     nsteps = int(round((t_end - t0) / h))
     rec = 0 if record_from is None else max(0, int(math.ceil((record_from - t0) / h - 1e-9)))
     slots, fixed = _tip_slots(model)
     watch = np.array([s for s in slots if s >= 0] + [n + s for s in slots if s >= 0], np.intp)
     rhs = model.first_order()
-    tw, W, S, y, done, ok = rhs.rk4(y0, t0, h, nsteps, watch, every, snap_every, rec, BLOW_UP)
+    if integrator == "hht":
+        tw, W, S, y, done, ok, _its = rhs.hht(y0, t0, h, nsteps, watch, every, snap_every, rec,
+                                              BLOW_UP, hht_alpha)
+        if not ok and np.all(np.isfinite(y)) and np.abs(y).max() < BLOW_UP:
+            raise ComputationError(
+                f"HHT Newton iteration did not converge at t = {t0 + done * h:.6g} with "
+                f"dt = {h:.4g}; reduce numerics.dt or raise numerics.steps_per_period")
+    else:
+        tw, W, S, y, done, ok = rhs.rk4(y0, t0, h, nsteps, watch, every, snap_every, rec,
+                                        BLOW_UP)
     if not ok:
         raise ComputationError(
             f"time integration blew up at t = {t0 + done * h:.6g} (state non-finite or beyond "

@@ -207,7 +207,7 @@ class Model:
                                 np.ascontiguousarray(cholesky_banded(to_band(M, kb, upper=True))),
                                 to_band(C[np.ix_(f, f)], kb), to_band(K[np.ix_(f, f)], kb),
                                 np.array(load, dtype=float), np.array(base, dtype=float),
-                                bool(self.flow), bool(self.base))
+                                bool(self.flow), bool(self.base), to_band(M, kb))
 
 
 def band_width(pipe: Pipe, free: np.ndarray) -> int:

@@ -118,12 +118,19 @@ class Numerics:
         dt: Time step (dimensionless), or None to let the runtime choose.
         newton_tol: Newton convergence tolerance.
         u_step: Flow-velocity step of the continuation.
+        integrator: "rk4" (the paper's explicit scheme, step set by the stiff axial modes) or
+            "hht" (implicit HHT-alpha, step set by accuracy; several times faster for sweeps).
+        hht_alpha: HHT numerical damping parameter in [-1/3, 0].
+        steps_per_period: HHT steps per period of the fastest resolved motion.
     """
 
     gauss_points: int = 5
     dt: float | None = None
     newton_tol: float = 1e-10
     u_step: float = 0.25
+    integrator: str = "rk4"
+    hht_alpha: float = -0.05
+    steps_per_period: int = 40
 
 
 @dataclass(frozen=True)
@@ -512,7 +519,8 @@ def _parameters(top: _Table) -> Parameters | Physical:
 
 
 def _numerics(top: _Table) -> Numerics:
-    t = top.table("numerics", ("gauss_points", "dt", "newton_tol", "u_step"))
+    t = top.table("numerics", ("gauss_points", "dt", "newton_tol", "u_step", "integrator",
+                               "hht_alpha", "steps_per_period"))
     if t is None:
         return Numerics()
     return Numerics(
@@ -520,6 +528,9 @@ def _numerics(top: _Table) -> Numerics:
         dt=t.number("dt", None, gt=0.0),
         newton_tol=t.number("newton_tol", 1e-10, gt=0.0),
         u_step=t.number("u_step", 0.25, gt=0.0),
+        integrator=t.string("integrator", "rk4", choices=("rk4", "hht")),
+        hht_alpha=t.number("hht_alpha", -0.05, ge=-1.0 / 3.0, le=0.0),
+        steps_per_period=t.integer("steps_per_period", 40, ge=8, le=100000),
     )
 
 
