@@ -302,6 +302,46 @@ cdef inline void _band_lu_solve(const double *ab, int kb, int n, double *x) noex
         x[i] = s / ab[kb * n + i]
 
 
+cdef class _Record:
+    """Output buffers of a stepping loop: y[watch] every `every` steps and the whole y every
+    `snap_every` steps (0: never), from step `start` on."""
+
+    cdef Py_ssize_t[::1] watch
+    cdef long start, every, snap_every, nw, ns
+    cdef int m
+    cdef double[:, ::1] W, S
+    cdef double[::1] TW
+    cdef object times, watched, snaps
+
+    def __cinit__(self, long nsteps, Py_ssize_t[::1] watch, long every, long snap_every,
+                  long start, int m):
+        cdef long n_rec = nsteps - start if nsteps > start else 0
+        self.watch, self.start, self.every, self.snap_every, self.m = watch, start, every, \
+            snap_every, m
+        self.times = np.empty(n_rec // every + 1 if every > 0 else 0)
+        self.watched = np.empty((self.times.shape[0], watch.shape[0]))
+        self.snaps = np.empty((n_rec // snap_every + 1 if snap_every > 0 else 0, m))
+        self.TW, self.W, self.S = self.times, self.watched, self.snaps
+        self.nw = self.ns = 0
+
+    cdef inline void take(self, long s, double t, const double *y) noexcept nogil:
+        cdef int i
+        if s < self.start:
+            return
+        if self.every > 0 and (s - self.start) % self.every == 0:
+            self.TW[self.nw] = t
+            for i in range(self.watch.shape[0]):
+                self.W[self.nw, i] = y[self.watch[i]]
+            self.nw += 1
+        if self.snap_every > 0 and (s - self.start) % self.snap_every == 0:
+            for i in range(self.m):
+                self.S[self.ns, i] = y[i]
+            self.ns += 1
+
+    def result(self):
+        return self.times[:self.nw], self.watched[:self.nw], self.snaps[:self.ns]
+
+
 cdef class FirstOrder:
     """y' = f(t, y) for y = [q_free, qd_free]: M a = -(C qd + K q + N(q) + b w_b_dd(t)) (eq. 5).
 
@@ -392,17 +432,8 @@ cdef class FirstOrder:
         coordinate leaves [-bound, bound]. Returns (t, watched, snaps, y_final, steps_done, ok).
         """
         cdef int m = 2 * self.nf, i
-        cdef long s, nw = 0, ns = 0
-        cdef long n_rec = nsteps - record_from if nsteps > record_from else 0
-        cdef long cap_w = n_rec // watch_every + 1 if watch_every > 0 else 0
-        cdef long cap_s = n_rec // snap_every + 1 if snap_every > 0 else 0
-        cdef int nwatch = watch.shape[0]
-        watched = np.empty((cap_w, nwatch))
-        snaps = np.empty((cap_s, m))
-        times_w = np.empty(cap_w)
-        cdef double[:, ::1] W = watched
-        cdef double[:, ::1] S = snaps
-        cdef double[::1] TW = times_w
+        cdef long s
+        cdef _Record rec = _Record(nsteps, watch, watch_every, snap_every, record_from, m)
         y_np = np.array(y0, dtype=float)
         cdef double[::1] y = y_np
         cdef double[::1] k1 = np.empty(m), k2 = np.empty(m), k3 = np.empty(m), k4 = np.empty(m)
@@ -411,16 +442,7 @@ cdef class FirstOrder:
         cdef bint ok = True
         with nogil:
             for s in range(nsteps):
-                if s >= record_from:
-                    if watch_every > 0 and (s - record_from) % watch_every == 0:
-                        TW[nw] = t
-                        for i in range(nwatch):
-                            W[nw, i] = y[watch[i]]
-                        nw += 1
-                    if snap_every > 0 and (s - record_from) % snap_every == 0:
-                        for i in range(m):
-                            S[ns, i] = y[i]
-                        ns += 1
+                rec.take(s, t, &y[0])
                 self.rhs(t, &y[0], &k1[0])
                 for i in range(m):
                     tmp[i] = y[i] + h2 * k1[i]
@@ -442,7 +464,7 @@ cdef class FirstOrder:
                     if not ok:
                         break
         done = s + 1 if nsteps > 0 else 0
-        return (times_w[:nw], watched[:nw], snaps[:ns], y_np, done, bool(ok))
+        return (*rec.result(), y_np, done, bool(ok))
 
     cdef void forces(self, double t, const double *q, double *F) noexcept nogil:
         """F = K_u q + load + f_el(q) + b w_b_dd(t) on the free coordinates (all but M a, C v)."""
@@ -499,18 +521,9 @@ cdef class FirstOrder:
         """
         cdef int n = self.nf, m = 2 * self.nf, i, it, rows = 2 * self.kb + 1
         cdef double gam = 0.5 - alpha, bet = 0.25 * (1.0 - alpha) * (1.0 - alpha)
-        cdef long s, nw = 0, ns = 0, total_it = 0
+        cdef long s, total_it = 0
         cdef int worst = 0
-        cdef long n_rec = nsteps - record_from if nsteps > record_from else 0
-        cdef long cap_w = n_rec // watch_every + 1 if watch_every > 0 else 0
-        cdef long cap_s = n_rec // snap_every + 1 if snap_every > 0 else 0
-        cdef int nwatch = watch.shape[0]
-        watched = np.empty((cap_w, nwatch))
-        snaps = np.empty((cap_s, m))
-        times_w = np.empty(cap_w)
-        cdef double[:, ::1] W = watched
-        cdef double[:, ::1] S = snaps
-        cdef double[::1] TW = times_w
+        cdef _Record rec = _Record(nsteps, watch, watch_every, snap_every, record_from, m)
         y_np = np.array(y0, dtype=float)
         cdef double[::1] y = y_np
         cdef double[::1] a = np.zeros(n), a_new = np.zeros(n), q = np.zeros(n), v = np.zeros(n)
@@ -530,16 +543,7 @@ cdef class FirstOrder:
                 a[i] = -G_old[i]
             _band_cholesky_solve(&self.mchol[0, 0], self.kb, n, &a[0])
             for s in range(nsteps):
-                if s >= record_from:
-                    if watch_every > 0 and (s - record_from) % watch_every == 0:
-                        TW[nw] = t
-                        for i in range(nwatch):
-                            W[nw, i] = y[watch[i]]
-                        nw += 1
-                    if snap_every > 0 and (s - record_from) % snap_every == 0:
-                        for i in range(m):
-                            S[ns, i] = y[i]
-                        ns += 1
+                rec.take(s, t, &y[0])
                 for i in range(n):  # predictor: a_new = a_n
                     a_new[i] = a[i]
                 for it in range(max_iter):
@@ -594,5 +598,4 @@ cdef class FirstOrder:
                 if not ok:
                     break
         done = s + 1 if nsteps > 0 else 0
-        return (times_w[:nw], watched[:nw], snaps[:ns], y_np, done, bool(ok),
-                (int(total_it), int(worst)))
+        return (*rec.result(), y_np, done, bool(ok), (int(total_it), int(worst)))
