@@ -25,13 +25,21 @@ def render() -> dict[str, str]:
     files: dict[str, str] = {"ancfpipe_kernels.h": emit_c.header(ban),
                              "ap_registry.c": emit_c.registry(ban)}
     counts: dict[str, dict] = {}
+    table: dict[str, dict] = {}
+    for curved in (False, True):
+        ref = emit_c.reference_name(curved)
+        text, lowered = emit_c.shared_file(curved, ban)
+        files[f"ap_{ref}_shared.c"] = text
+        counts[f"{ref} (shared)"] = {k.name: {"outputs": k.outputs, "ops_before": k.ops_before,
+                                              "ops_after": k.ops_after} for k in lowered}
     for v in lagrange.VARIANTS:
-        text, lowered = emit_c.variant_file(v, ban, manifest.inputs_hash()[:16])
+        text, lowered, slots = emit_c.variant_file(v, ban, manifest.inputs_hash()[:16])
+        table[v.name] = dict(sorted(slots.items()))
         files[f"ap_{v.name}.c"] = text
         counts[v.name] = {k.name: {"outputs": k.outputs, "ops_before": k.ops_before,
                                    "ops_after": k.ops_after} for k in lowered}
     files["DERIVATION.md"] = emit_md.derivation_md(ban, counts)
-    files["MANIFEST.json"] = manifest.manifest(files, counts)
+    files["MANIFEST.json"] = manifest.manifest(files, counts, table)
     return {name: _normalise(text) for name, text in files.items()}
 
 

@@ -87,8 +87,10 @@ def _cse_block(exprs: list[sp.Expr], printer: KernelPrinter, prefix: str):
     return lines, reduced, ops, reps
 
 
-def lower(variant: lagrange.Variant, k: lagrange.KernelExpr) -> LoweredKernel:
-    """One kernel to a C function: zero out, loop over the rule, add the boundary terms."""
+def lower(variant: lagrange.Variant, k: lagrange.KernelExpr,
+          prefix: str | None = None) -> LoweredKernel:
+    """One kernel to a C function ap_<prefix>_<name>: zero out, loop over the rule, add the
+    boundary terms. The prefix is the variant's name unless the kernel is shared."""
     names = c_names()
     printer = KernelPrinter(names)
     cols = k.interior.cols
@@ -139,7 +141,7 @@ def lower(variant: lagrange.Variant, k: lagrange.KernelExpr) -> LoweredKernel:
         used_args.add("t")
     head = [f"/* {k.name}: {k.doc}; eq. {k.eq}. out[{k.size}]"
             + (", row-major: out[8*i + j] = d r_i / d y_j */" if cols > 1 else " */")]
-    sig = (f"void ap_{variant.name}_{k.name}(double *restrict out, const double *restrict q, "
+    sig = (f"void ap_{prefix or variant.name}_{k.name}(double *restrict out, const double *restrict q, "
            "const double *restrict qd,\n    const double *restrict qdd, const double *restrict "
            "ref, const double *restrict p, double t,\n    const ap_rule *restrict rule)")
     pro = [f"(void){a};" for a in ARGS[1:] if a not in used_args]
@@ -172,23 +174,61 @@ def _shape_lines(need: set[sp.Symbol], printer: KernelPrinter) -> list[str]:
     return lines
 
 
+def reference_name(curved: bool) -> str:
+    """'curved' or 'straight': the prefix of kernels shared by all variants of a reference."""
+    return "curved" if curved else "straight"
+
+
+def shared(curved: bool) -> dict[str, lagrange.KernelExpr]:
+    """Kernels identical in every variant of one reference that has them (elastic, mass, base
+    inertia): emitted once, in generated/ap_<reference>_shared.c."""
+    found: dict[str, list[lagrange.KernelExpr]] = {}
+    for v in lagrange.VARIANTS:
+        if v.curved == curved:
+            for k in lagrange.kernels(v):
+                found.setdefault(k.name, []).append(k)
+    out = {}
+    for name, ks in found.items():
+        first = ks[0]
+        if len(ks) > 1 and all(k.interior == first.interior and k.end == first.end
+                               and k.start == first.start for k in ks[1:]):
+            out[name] = first
+    return out
+
+
+def shared_file(curved: bool, banner: str):
+    """Text of generated/ap_<reference>_shared.c and its lowered kernels."""
+    ref = reference_name(curved)
+    variant = lagrange.Variant(curved=curved, flow=True, base=True)
+    lowered = [lower(variant, k, prefix=ref) for k in shared(curved).values()]
+    parts = [banner, f"/* Kernels shared by every {ref}-reference variant (they depend on "
+             "neither u nor the excitation). */",
+             '#include <math.h>', '#include "ancfpipe_kernels.h"', ""]
+    parts += [k.code for k in lowered]
+    return "\n".join(parts), lowered
+
+
 def variant_file(variant: lagrange.Variant, banner: str, derive_hash: str):
-    """Text of generated/ap_<variant>.c and the lowered kernels."""
-    lowered = [lower(variant, k) for k in lagrange.kernels(variant)]
-    have = {k.name for k in lowered}
+    """Text of generated/ap_<variant>.c and the lowered kernels (shared ones not repeated)."""
+    common = shared(variant.curved)
+    ref = reference_name(variant.curved)
+    own = [k for k in lagrange.kernels(variant) if k.name not in common]
+    lowered = [lower(variant, k) for k in own]
+    have = {k.name: f"ap_{variant.name}_{k.name}" for k in lowered}
+    have |= {k.name: f"ap_{ref}_{k.name}" for k in lagrange.kernels(variant) if k.name in common}
     parts = [banner, f'/* Element kernels, variant "{variant.name}": reference '
              f'{"curved" if variant.curved else "straight (g0 = 1, kappa0 = 0)"}, '
              f'{"with flow" if variant.flow else "no flow (u = 0)"}, '
-             f'{"base excitation" if variant.base else "no excitation"}. */',
+             f'{"base excitation" if variant.base else "no excitation"}. Kernels named '
+             f'ap_{ref}_* are in ap_{ref}_shared.c. */',
              '#include <math.h>', '#include <stddef.h>', '#include "ancfpipe_kernels.h"', ""]
     parts += [k.code for k in lowered]
-    slots = ",\n".join(f"    .{s} = {'ap_' + variant.name + '_' + s if s in have else 'NULL'}"
-                       for s in KERNEL_SLOTS)
+    slots = ",\n".join(f"    .{s} = {have.get(s, 'NULL')}" for s in KERNEL_SLOTS)
     parts.append(
         f"const ap_variant ap_{variant.name} = {{\n    .name = \"{variant.name}\",\n"
         f"    .curved = {int(variant.curved)}, .flow = {int(variant.flow)}, "
         f".base = {int(variant.base)},\n{slots},\n    .derive_hash = \"{derive_hash}\",\n}};\n")
-    return "\n".join(parts), lowered
+    return "\n".join(parts), lowered, have
 
 
 def header(banner: str) -> str:
@@ -196,6 +236,8 @@ def header(banner: str) -> str:
     enum = "\n".join(f"    {p.c_enum} = {i}, /* {p.meaning} */" for i, p in enumerate(PARAMS))
     slots = "\n".join(f"    ap_kernel *{s};" for s in KERNEL_SLOTS)
     externs = "\n".join(f"extern const ap_variant ap_{v.name};" for v in lagrange.VARIANTS)
+    commons = "\n".join(f"ap_kernel ap_{reference_name(c)}_{name};  /* ap_{reference_name(c)}"
+                        f"_shared.c */" for c in (False, True) for name in shared(c))
     return f"""{banner}
 /* The contract between the generated element kernels and the ancfpipe runtime.
 
@@ -240,6 +282,9 @@ typedef struct ap_variant {{
 }} ap_variant;
 
 {externs}
+
+/* kernels shared by all variants of one reference */
+{commons}
 
 #define AP_NVARIANTS {len(lagrange.VARIANTS)}
 extern const ap_variant *const ap_variants[AP_NVARIANTS];

@@ -15,6 +15,7 @@ point's integrand is derived once and looped over in C (MODEL.md point 13).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import sympy as sp
 
@@ -223,7 +224,8 @@ def base_motion(t: sp.Symbol = kin.t) -> tuple[sp.Matrix, sp.Matrix]:
     return d0 * omega * sp.cos(omega * t) * e, -d0 * omega**2 * sp.sin(omega * t) * e
 
 
-def kernels(variant: Variant) -> list[KernelExpr]:
+@lru_cache(maxsize=None)
+def kernels(variant: Variant) -> tuple[KernelExpr, ...]:
     """The element kernels of one variant, in ABI order (see generated/ancfpipe_kernels.h)."""
     terms = derive_terms(variant)
     assert terms.outflow_energy == sp.zeros(2, 8), "v_F - v_P must not depend on q_dot"
@@ -269,7 +271,7 @@ def kernels(variant: Variant) -> list[KernelExpr]:
             KernelExpr("flow_stiffness", "dr/dq - d2U_el/dq2: the flow's (follower) stiffness",
                        "(3)", jac(inertial, kin.q), jac(end, kin.q), jac(start, kin.q)),
         ]
-    return [k for k in out if not _is_zero(k) and (variant.base or k.name != "base_inertia")]
+    return tuple(k for k in out if not _is_zero(k) and (variant.base or k.name != "base_inertia"))
 
 
 def _base_direction(terms: Terms, variant: Variant) -> sp.Matrix:

@@ -35,8 +35,9 @@ def banner(comment: tuple[str, str] = ("/*", "*/")) -> str:
             f"sympy {sp.__version__}, inputs sha256={inputs_hash()[:16]} {comment[1]}")
 
 
-def manifest(files: dict[str, str], counts: dict) -> str:
-    """MANIFEST.json text: versions, input hash, per-file sha256 and operation counts."""
+def manifest(files: dict[str, str], counts: dict, variants: dict) -> str:
+    """MANIFEST.json text: versions, input hash, per-file sha256, operation counts, and the C
+    function in each kernel slot of each variant."""
     data = {
         "generator": f"{COMMAND} (python -m ancfpipe.derive)",
         "sympy": sp.__version__,
@@ -45,5 +46,6 @@ def manifest(files: dict[str, str], counts: dict) -> str:
         "files": {name: hashlib.sha256(text.encode()).hexdigest()
                   for name, text in sorted(files.items())},
         "operation_counts": counts,
+        "variants": variants,
     }
     return json.dumps(data, indent=2, sort_keys=True) + "\n"

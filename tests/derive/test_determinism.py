@@ -53,8 +53,8 @@ def test_derivation_is_independent_of_the_hash_seed(derived):
     assert sorted(a) == sorted(b)
     differ = [name for name in a if a[name] != b[name]]
     assert not differ, f"PYTHONHASHSEED {SEEDS[0]} vs {SEEDS[1]} give different {differ}"
-    # the header, the registry, 8 variant files, DERIVATION.md and MANIFEST.json
-    assert len(a) == 12 and sum(name.startswith("ap_") for name in a) == 9, sorted(a)
+    # the header, the registry, 2 shared and 8 variant files, DERIVATION.md and MANIFEST.json
+    assert len(a) == 14 and sum(name.startswith("ap_") for name in a) == 11, sorted(a)
 
 
 @pytest.mark.derive

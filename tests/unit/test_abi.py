@@ -160,10 +160,10 @@ def test_registry_lists_all_variants():
 
 
 def test_available_kernels_are_the_manifest_kernels():
-    """Non-NULL slots per variant = the kernels MANIFEST.json counted for that variant."""
-    counts = json.loads((GENERATED / "MANIFEST.json").read_text())["operation_counts"]
+    """Non-NULL slots per variant = the kernels MANIFEST.json lists for that variant."""
+    table = json.loads((GENERATED / "MANIFEST.json").read_text())["variants"]
     for v in _core.variant_names():
-        assert {k for k in _core.KERNELS if _core.available(v, k)} == set(counts[v]), v
+        assert {k for k in _core.KERNELS if _core.available(v, k)} == set(table[v]), v
 
 
 @pytest.mark.derive
