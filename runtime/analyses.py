@@ -1,0 +1,654 @@
+# SPDX-License-Identifier: MIT
+"""The analyses of a scene: statics, modes, stability, time response and bifurcation sweeps.
+
+Each analysis function takes ``(scene, model, analysis, outdir, progress)`` and returns
+``(summary, arrays, plots)``: a JSON-ready dict, the arrays to store (one .npz per analysis)
+and the PNG files it wrote into ``outdir``. All quantities are dimensionless (lengths / L,
+time tau of eq. 4); displacements are relative to the reference (undeformed) tip.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import ctypes
+import functools
+import math
+import os
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__, plots
+from .dynamics import Response, StepChoice, choose_step, simulate, tip_perturbation
+from .eigen import spectrum, stability as stability_scan
+from .errors import InputError
+from .model import Model, Parameters
+from .scene import (
+    BifurcationAnalysis,
+    ModesAnalysis,
+    Numerics,
+    ResponseAnalysis,
+    Scene,
+    StabilityAnalysis,
+    StaticAnalysis,
+)
+from .statics import continuation
+from .sweeps import run_sweep, sweep_key
+from .units import omega_to_hz
+
+Progress = Callable[[str], None]
+Result = tuple[dict, dict[str, np.ndarray], list[Path]]
+
+#: Initial tip displacement of the bifurcation sweeps (the paper's 0.001 along Y, sec. 3.3).
+SWEEP_PERTURBATION = (0.0, 0.001)
+#: Below this oscillation amplitude a peak-sampled point is static: one sample is kept.
+STATIC_AMPLITUDE = 1e-6
+#: Branches tracked by the stability scan, and how many of them are plotted (Fig. 5b).
+TRACKED_MODES, PLOTTED_MODES = 6, 4
+#: Snapshots kept of a response for the oscillating-shape plot (Fig. 9).
+SNAPSHOTS = 60
+#: Most shapes drawn in a configurations plot.
+MAX_SHAPES = 25
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _quiet(message: str) -> None:
+    """Progress sink that drops every message."""
+
+
+def throttled(progress: Progress | None, interval: float = 1.0) -> Progress:
+    """Wrap ``progress`` so that it passes at most one message per ``interval`` seconds."""
+    if progress is None:
+        return _quiet
+    last = [-math.inf]
+
+    def report(message: str) -> None:
+        now = time.monotonic()
+        if now - last[0] >= interval:
+            last[0] = now
+            progress(message)
+
+    return report
+
+
+def needs_flow(scene: Scene) -> bool:
+    """True if any analysis of the scene runs at u != 0 or scans u (flow kernels needed)."""
+    base_u = scene.dimensionless().u
+    for a in scene.analyses.values():
+        if isinstance(a, StabilityAnalysis):
+            return True
+        if isinstance(a, BifurcationAnalysis) and (a.parameter == "u" or base_u != 0.0):
+            return True
+        if isinstance(a, StaticAnalysis) and any(u != 0.0 for u in a.u):
+            return True
+        if isinstance(a, (ModesAnalysis, ResponseAnalysis)) and a.u != 0.0:
+            return True
+    return not scene.analyses and base_u != 0.0
+
+
+def build_model(scene: Scene) -> Model:
+    """The scene's Model: flow kernels if any analysis needs u != 0, excitation kernels if forced.
+
+    Args:
+        scene: A validated scene.
+
+    Returns:
+        The Model at the scene's u (0 without flow kernels) and excitation.
+    """
+    d = scene.dimensionless()
+    flow = needs_flow(scene)
+    exc = scene.excitation
+    params = Parameters(
+        u=d.u if flow else 0.0, beta=d.beta, Pi0=d.Pi0,
+        d0=exc.d0 if exc else 0.0, omega=exc.omega if exc else 0.0,
+        direction=exc.vector() if exc else (1.0, 0.0),
+    )
+    return Model(scene.pipe(), scene.supports, params, flow=flow, base=exc is not None,
+                 gauss_points=scene.numerics.gauss_points)
+
+
+def equilibria(model: Model, us: Sequence[float], u_step: float = 0.25, tol: float = 1e-10,
+               progress: Progress | None = None) -> np.ndarray:
+    """Static equilibria (full coordinates, one row per entry of ``us``, in that order).
+
+    The statics depend on u only through u^2 (K_u is quadratic in u), so the path is
+    continued in |u| from 0 (eq. 7). The model is left at the last entry of ``us``.
+    """
+    us = np.asarray(us, dtype=float).ravel()
+    mags = np.abs(us)
+    order = np.argsort(mags, kind="stable")
+    report = throttled(progress)
+    path = continuation(model, mags[order], u_step=u_step, tol=tol,
+                        progress=lambda u: report(f"statics: u = {u:.3f}"))
+    q = np.empty((us.size, model.pipe.n_coords))
+    q[order] = path.q
+    if us.size:
+        model.set(u=float(us[-1]))
+    return q
+
+
+def _equilibrium(scene: Scene, model: Model, u: float, progress: Progress | None) -> np.ndarray:
+    num = scene.numerics
+    return equilibria(model, [u], num.u_step, num.newton_tol, progress)[0]
+
+
+def _scene_u(scene: Scene, model: Model) -> float:
+    """The scene's own u (0 for a model without flow kernels)."""
+    return scene.dimensionless().u if model.flow else 0.0
+
+
+def _tip_is_free(model: Model) -> bool:
+    i = 4 * model.pipe.tip_node
+    return bool(np.isin([i, i + 1], model.free).all())
+
+
+def _tip_reference(model: Model) -> np.ndarray:
+    return np.array(model.tip(model.q0), dtype=float)
+
+
+def _json_float(value: float | None) -> float | None:
+    """A float for JSON: NaN and infinities become None."""
+    if value is None:
+        return None
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def _shapes(model: Model, q: np.ndarray) -> list[np.ndarray]:
+    return [model.centreline(row) for row in np.atleast_2d(q)]
+
+
+def _thin(count: int, limit: int = MAX_SHAPES) -> np.ndarray:
+    """Indices of at most ``limit`` evenly spread items of ``count``, always the last one."""
+    if count <= limit:
+        return np.arange(count)
+    return np.unique(np.round(np.linspace(0, count - 1, limit)).astype(int))
+
+
+def _nice_factor(value: float) -> float:
+    """Largest of 1, 2, 5, 10, 20, ... not above ``value`` (at least 1)."""
+    if not math.isfinite(value) or value <= 1.0:
+        return 1.0
+    decade = 10.0 ** math.floor(math.log10(value))
+    return max(m * decade for m in (1.0, 2.0, 5.0) if m * decade <= value)
+
+
+def _u_label(model: Model) -> str:
+    p = model.params
+    text = f"u = {p.u:g}"
+    if model.base:
+        text += f", d0 = {p.d0:g}, omega = {p.omega:g}"
+    return text
+
+
+def _dt_field(scene: Scene, dt: float | None, own: str) -> str:
+    """Key that set ``dt``: the analysis's own key, or numerics.dt it defaults to."""
+    return "numerics.dt" if dt == scene.numerics.dt else own
+
+
+def _choose_step(numerics: Numerics, model: Model, q_free: np.ndarray, dt: float | None,
+                 period: float | None = None) -> StepChoice:
+    """dynamics.choose_step with the scene's integrator settings."""
+    return choose_step(model, q_free, dt, period=period, integrator=numerics.integrator,
+                       steps_per_period=numerics.steps_per_period)
+
+
+def _simulate(numerics: Numerics, model: Model, y0: np.ndarray, t_end: float,
+              step: StepChoice, **kw) -> Response:
+    """dynamics.simulate with the scene's integrator settings and a chosen step."""
+    return simulate(model, y0, t_end, step=step, integrator=numerics.integrator,
+                    hht_alpha=numerics.hht_alpha, **kw)
+
+
+def _step(scene: Scene, model: Model, q_free: np.ndarray, dt: float | None, field: str,
+          period: float | None = None) -> StepChoice:
+    """The step for the scene, with a refused ``dt`` reported under the scene key ``field``."""
+    try:
+        return _choose_step(scene.numerics, model, q_free, dt, period)
+    except InputError as err:
+        raise InputError(field, err.problem, err.fix, scene.source) from None
+
+
+# --------------------------------------------------------------------------- preflight
+
+
+def preflight(scene: Scene, model: Model) -> None:
+    """Cheap checks that scene validation cannot make without a model; run before computing.
+
+    Refuses a stability scan below u = 0 (the scan continues the statics upwards from 0),
+    a tip perturbation of a held tip, and a time step above the RK4 stability limit
+    (checked about the reference state: the limit hardly depends on the state, MODEL.md 11).
+
+    Raises:
+        InputError: naming the key.
+    """
+    src = scene.source
+    for name, a in scene.analyses.items():
+        field = f"analysis.{name}"
+        if isinstance(a, StabilityAnalysis) and a.u_min < 0:
+            raise InputError(f"{field}.u_min", f"must be >= 0, got {a.u_min!r}",
+                             "the scan starts from the static path at u = 0; give u_min >= 0", src)
+        if isinstance(a, ResponseAnalysis):
+            if any(a.perturb_tip) and not _tip_is_free(model):
+                raise InputError(f"{field}.perturb_tip", "the tip position is held by a support",
+                                 "perturb a free end, or leave perturb_tip out", src)
+            dt = a.dt
+            key = _dt_field(scene, dt, f"{field}.dt")
+        elif isinstance(a, BifurcationAnalysis):
+            dt, key = scene.numerics.dt, "numerics.dt"
+        else:
+            continue
+        if dt is not None:
+            saved = model.params.u
+            model.set(u=a.u if isinstance(a, ResponseAnalysis) else _scene_u(scene, model))
+            try:
+                _step(scene, model, model.q0[model.free], dt, key)
+            finally:
+                model.set(u=saved)
+
+
+# --------------------------------------------------------------------------- static
+
+
+def static(scene: Scene, model: Model, analysis: StaticAnalysis, outdir: Path,
+           progress: Progress | None = None) -> Result:
+    """Equilibria at the requested u, continued from u = 0 (eq. 7; Figs. 4, 5a).
+
+    Summary: ``u`` (as given) and ``tip_displacement`` [[dX, dY], ...] from the reference tip.
+    """
+    us = list(analysis.u)
+    q = equilibria(model, us, scene.numerics.u_step, scene.numerics.newton_tol, progress)
+    tip = model.tip(q) - _tip_reference(model)
+    order = np.argsort(us, kind="stable")
+    png = plots.configurations(
+        outdir / "static.png", [model.centreline(q[i]) for i in order],
+        reference=model.centreline(model.q0), values=[us[i] for i in order],
+        title="static configurations")
+    summary = {"u": [float(u) for u in us], "tip_displacement": tip.tolist()}
+    return summary, {"u": np.array(us, dtype=float), "q": q, "tip_displacement": tip}, [png]
+
+
+# --------------------------------------------------------------------------- modes
+
+
+def _frequency_text(w: complex) -> str:
+    return f"w = {w.real:.4g}" if abs(w.imag) < 1e-9 * max(1.0, abs(w)) else (
+        f"w = {w.real:.4g} {'+' if w.imag >= 0 else '-'} {abs(w.imag):.3g}i")
+
+
+def modes(scene: Scene, model: Model, analysis: ModesAnalysis, outdir: Path,
+          progress: Progress | None = None) -> Result:
+    """Complex frequencies and mode shapes about the equilibrium at u (eq. 8; Fig. 2, Table 1).
+
+    Summary: ``u``, ``omega`` [[Re w, Im w], ...] for the lowest ``count`` by Re w, and ``hz``
+    (Re w in Hz) for physical scenes. The plot shows the real part of each complex shape about
+    the equilibrium.
+    """
+    q = _equilibrium(scene, model, analysis.u, progress)
+    model.set(u=analysis.u)
+    spec = spectrum(model, q[model.free], with_modes=True)
+    k = min(analysis.count, spec.w.size)
+    w, shapes = spec.w[:k], spec.modes[:, :k]
+    summary: dict = {"u": float(analysis.u), "omega": [[float(z.real), float(z.imag)] for z in w]}
+    titles = [f"mode {j + 1}: {_frequency_text(z)}" for j, z in enumerate(w)]
+    if scene.is_physical:
+        hz = [omega_to_hz(float(z.real), scene.parameters, scene.length_scale) for z in w]
+        summary["hz"] = hz
+        titles = [f"{t} ({f:.1f} Hz)" for t, f in zip(titles, hz)]
+    png = plots.mode_shapes(outdir / "modes.png", model.centreline(q),
+                            [model.centreline(shapes[:, j]) for j in range(k)], titles)
+    return summary, {"u": np.float64(analysis.u), "w": w, "modes": shapes, "q": q}, [png]
+
+
+# --------------------------------------------------------------------------- stability
+
+
+def _u_marks(u: np.ndarray, count: int = 5) -> list[float]:
+    return sorted({float(u[i]) for i in np.round(np.linspace(0, u.size - 1, count)).astype(int)})
+
+
+def stability(scene: Scene, model: Model, analysis: StabilityAnalysis, outdir: Path,
+              progress: Progress | None = None) -> Result:
+    """Eigenvalues about the static path over u; first loss of stability (eqs. 8-9; Fig. 5).
+
+    Summary: ``u_cr`` (None if stable up to u_max), ``mode`` (branch numbered from u_min),
+    ``type`` ("flutter" or "divergence") and ``omega_cr`` (Re w at u_cr). Plots: Argand
+    diagram of the lowest four branches, Re w and Im w versus u, and the equilibria scanned.
+    """
+    st = stability_scan(model, analysis.u_max, analysis.u_min, analysis.u_step, analysis.tol,
+                        count=TRACKED_MODES, newton_tol=scene.numerics.newton_tol,
+                        progress=throttled(progress))
+    summary = {"u_cr": _json_float(st.u_cr), "mode": st.mode, "type": st.kind,
+               "omega_cr": _json_float(st.omega_cr), "u_min": analysis.u_min,
+               "u_max": analysis.u_max}
+    if progress is not None:
+        found = (f"u_cr = {st.u_cr:.5g} ({st.kind}, mode {st.mode})" if st.u_cr is not None
+                 else f"stable up to u = {analysis.u_max:g}")
+        progress(f"stability: {found}")
+    title = scene.title
+    pngs = [
+        plots.argand(outdir / "stability_argand.png", st.u, st.w, PLOTTED_MODES,
+                     u_marks=_u_marks(st.u), title="complex frequencies (labels: u)"),
+        plots.frequencies_vs_u(outdir / "stability_frequencies.png", st.u, st.w, PLOTTED_MODES,
+                               title=title),
+    ]
+    keep = _thin(st.u.size)
+    pngs.append(plots.configurations(
+        outdir / "stability_configurations.png", _shapes(model, st.q[keep]),
+        reference=model.centreline(model.q0), values=st.u[keep],
+        title="static configurations"))
+    arrays = {"u": st.u, "w": st.w, "q": st.q,
+              "u_cr": np.float64(np.nan if st.u_cr is None else st.u_cr)}
+    return summary, arrays, pngs
+
+
+# --------------------------------------------------------------------------- response
+
+
+def response(scene: Scene, model: Model, analysis: ResponseAnalysis, outdir: Path,
+             progress: Progress | None = None) -> Result:
+    """Time history after a tip perturbation of the equilibrium at u (eq. 5; Figs. 9-10, 13).
+
+    With an excitation the step divides the forcing period (output_every steps times a whole
+    number) and the record starts on a multiple of output_every steps, so that the Poincare
+    map samples the state once per period exactly. Summary:
+    ``window`` [t0, t1] recorded, ``tip_min`` and ``tip_max`` [X, Y] of the tip displacement
+    from the reference tip, ``dominant_omega`` of the tip's X displacement (None for a
+    constant signal) and the step ``dt``.
+    """
+    a = analysis
+    q_eq = _equilibrium(scene, model, a.u, progress)
+    model.set(u=a.u)
+    q_free = q_eq[model.free]
+    start = tip_perturbation(model, q_free, a.perturb_tip) if any(a.perturb_tip) else q_free
+    exc = scene.excitation
+    period = 2.0 * math.pi / exc.omega if exc is not None else None
+    every = a.output_every
+    step = _step(scene, model, q_free, a.dt, _dt_field(scene, a.dt, "analysis.response.dt"),
+                 None if period is None else period / every)
+    h = step.dt
+    per_period = int(round(period / h)) if period is not None else None
+    first = math.ceil(a.record_from / h / every - 1e-9) * every  # a multiple of every
+    snap_every = max(1, int(round(a.t_end / h - first)) // SNAPSHOTS)
+    if progress is not None:
+        progress(f"response: {_u_label(model)}, t = 0 .. {a.t_end:g}, {step.note}")
+    y0 = np.concatenate([start, np.zeros(model.n_free)])
+    r = _simulate(scene.numerics, model, y0, a.t_end, step, record_from=first * h, every=every,
+                  snap_every=snap_every)
+    disp = r.tip - _tip_reference(model)
+    t = r.t
+    poincare = None
+    if per_period is not None:
+        on_period = np.round(t / h).astype(np.int64) % per_period == 0
+        poincare = np.column_stack([disp[on_period, 0], r.tip_rate[on_period, 0]])
+    dominant = None
+    if t.size >= 4:
+        dominant = _json_float(plots.dominant_frequency(t, disp[:, 0]))
+    window = [float(t[0]), float(t[-1])] if t.size else [float(a.record_from)] * 2
+    summary = {
+        "u": float(a.u), "window": window,
+        "tip_min": disp.min(axis=0).tolist() if t.size else None,
+        "tip_max": disp.max(axis=0).tolist() if t.size else None,
+        "dominant_omega": dominant, "dt": h, "steps": int(round(r.t_final / h)),
+    }
+    pngs = []
+    label = _u_label(model)
+    if t.size >= 4:
+        pngs.append(plots.response(outdir / "response.png", t, disp[:, 0], disp[:, 1],
+                                   title=label, xdot=r.tip_rate[:, 0],
+                                   poincare=poincare, x_label="$X_{tip}$", y_label="$Y_{tip}$"))
+    if len(r.snaps):
+        static_line = model.centreline(q_eq)
+        frames = _shapes(model, r.snaps)
+        spread = max(float(np.abs(f - static_line).max()) for f in frames)
+        magnify = _nice_factor(0.1 / spread) if spread > 0 else 1.0
+        pngs.append(plots.oscillating_shapes(
+            outdir / "response_shapes.png", model.centreline(model.q0), static_line, frames,
+            magnify=magnify, title=label))
+        summary["magnify"] = magnify
+    arrays = {"t": t, "tip": r.tip, "tip_rate": r.tip_rate, "tip_displacement": disp,
+              "snap_t": r.snap_t, "snaps": r.snaps, "q_static": q_eq, "y_final": r.y,
+              "poincare": poincare if poincare is not None else np.zeros((0, 2))}
+    return summary, arrays, pngs
+
+
+# --------------------------------------------------------------------------- bifurcation
+
+
+@dataclass(frozen=True, eq=False)
+class PointSpec:
+    """Everything a sweep worker needs to compute one parameter value (small, picklable).
+
+    The Model is rebuilt in the worker from these ingredients (once per process, cached by
+    ``token``), never pickled.
+    """
+
+    token: str
+    pipe: object
+    supports: tuple
+    params: Parameters
+    flow: bool
+    base: bool
+    gauss_points: int
+    analysis: BifurcationAnalysis
+    numerics: Numerics
+    perturb: tuple[float, float]
+    q_eq: np.ndarray | None  # forced sweeps: equilibrium (free coordinates) at the scene's u
+
+
+_WORKER = threading.local()  # one Model per worker thread (and process), by sweep token
+
+
+def _worker_model(spec: PointSpec) -> Model:
+    """The worker's Model for this sweep, built on first use (never shared between threads)."""
+    if getattr(_WORKER, "token", None) != spec.token:
+        _WORKER.model = Model(spec.pipe, spec.supports, spec.params, flow=spec.flow,
+                              base=spec.base, gauss_points=spec.gauss_points)
+        _WORKER.token = spec.token
+    return _WORKER.model
+
+
+def _start_state(model: Model, q_free: np.ndarray, perturb: tuple[float, float]) -> np.ndarray:
+    moved = tip_perturbation(model, q_free, perturb) if any(perturb) else q_free
+    return np.concatenate([moved, np.zeros(model.n_free)])
+
+
+def extrema(x: np.ndarray, limit: int) -> np.ndarray:
+    """The last ``limit`` local maxima and minima of x, in time order.
+
+    A signal whose amplitude (max - min) / 2 is below STATIC_AMPLITUDE, or that has no
+    extremum, gives its final value only.
+    """
+    x = np.asarray(x, dtype=float)
+    if x.size < 3 or 0.5 * (x.max() - x.min()) < STATIC_AMPLITUDE:
+        return x[-1:].copy()
+    d = np.diff(x)
+    peaks = np.flatnonzero(((d[:-1] > 0) & (d[1:] <= 0)) | ((d[:-1] < 0) & (d[1:] >= 0))) + 1
+    if peaks.size == 0:
+        return x[-1:].copy()
+    return x[peaks[-limit:]]
+
+
+def sweep_point(spec: PointSpec, value: float, warm: np.ndarray | None
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """One value of a bifurcation sweep (the task given to sweeps.run_sweep).
+
+    Equilibrium: an omega sweep uses ``spec.q_eq`` (the scene's u); a u sweep continues the
+    statics to |u| from the previous value's equilibrium (``warm``) or from u = 0. Start: a
+    forced system continues from the previous value's final state when there is one, else
+    (and always without excitation) the tip is displaced by ``perturb`` from the equilibrium,
+    with zero rates. Sampling "stroboscopic": whole forcing periods covering ``t_transient``
+    are dropped, then the tip coordinate is sampled every ``periods`` periods, the step
+    dividing the period exactly (same forcing phase every time). Sampling "peaks": after
+    ``t_transient`` the local maxima and minima over ``t_record`` are kept (the last
+    ``samples`` of them), or the final value if the motion has died out.
+
+    Returns:
+        (samples: tip coordinate minus the reference tip's, state [|u|, q_eq, y_final]) with
+        q_eq the equilibrium's and y_final = [q, qd] the final free coordinates.
+    """
+    a, num = spec.analysis, spec.numerics
+    model = _worker_model(spec)
+    n = model.n_free
+    if a.parameter == "omega":
+        model.set(u=spec.params.u, omega=float(value))
+        mag, q_eq = abs(spec.params.u), spec.q_eq
+    else:
+        mag = abs(float(value))
+        if warm is not None and warm[0] <= mag + 1e-12:
+            path = continuation(model, [mag], u_step=num.u_step, tol=num.newton_tol,
+                                u_start=float(warm[0]), q_start=warm[1:1 + n])
+        else:
+            path = continuation(model, [mag], u_step=num.u_step, tol=num.newton_tol)
+        model.set(u=float(value))
+        q_eq = path.q[0][model.free]
+    if model.base and warm is not None:
+        y0 = warm[1 + n:]
+    else:
+        y0 = _start_state(model, q_eq, spec.perturb)
+    c = 0 if a.record == "x" else 1
+    if a.sampling == "stroboscopic":
+        period = 2.0 * math.pi / model.params.omega
+        step = _choose_step(num, model, q_eq, num.dt, period)
+        per = int(round(period / step.dt))
+        skip = math.ceil(a.t_transient / period - 1e-9) * per
+        r = _simulate(num, model, y0, (skip + a.samples * a.periods * per) * step.dt, step,
+                      record_from=skip * step.dt, every=per * a.periods)
+        samples = r.tip[: a.samples, c] - _tip_reference(model)[c]
+    else:
+        step = _choose_step(num, model, q_eq, num.dt)
+        skip = math.ceil(a.t_transient / step.dt - 1e-9)
+        record = max(3, math.ceil(a.t_record / step.dt))
+        r = _simulate(num, model, y0, (skip + record) * step.dt, step, record_from=skip * step.dt)
+        samples = extrema(r.tip[:, c] - _tip_reference(model)[c], a.samples)
+    return samples, np.concatenate([[mag], q_eq, r.y])
+
+
+def _die_with_parent(parent: int) -> None:
+    """Worker initializer: die with the parent (Linux), so a killed run leaves no workers."""
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            return
+        if os.getppid() != parent:  # the parent died before prctl took effect
+            os._exit(1)
+
+
+def default_executor() -> cf.ProcessPoolExecutor:
+    """Process pool with os.cpu_count() workers that die with this process."""
+    return cf.ProcessPoolExecutor(max_workers=os.cpu_count() or 1, initializer=_die_with_parent,
+                                  initargs=(os.getpid(),))
+
+
+def _sweep_settings(scene: Scene, model: Model, a: BifurcationAnalysis,
+                    perturb: tuple[float, float]) -> dict:
+    """Everything that fixes a sweep's results, for its checkpoint key."""
+    pipe = model.pipe
+    return {
+        "version": __version__,
+        "nodes": pipe.nodes, "element_length": pipe.element_length, "curved": pipe.curved,
+        "supports": [[s.node, s.kind] for s in model.supports],
+        "params": asdict(model.params), "flow": model.flow, "base": model.base,
+        "gauss_points": model.gauss_points, "analysis": asdict(a),
+        "numerics": asdict(scene.numerics), "perturb": list(perturb),
+    }
+
+
+def _sweep_perturbation(scene: Scene, model: Model) -> tuple[float, float]:
+    """The response's perturb_tip if the scene gives one, else SWEEP_PERTURBATION.
+
+    Zero when the tip is held by a support.
+    """
+    if not _tip_is_free(model):
+        return (0.0, 0.0)
+    resp = next((a for a in scene.analyses.values() if isinstance(a, ResponseAnalysis)), None)
+    if resp is not None and any(resp.perturb_tip):
+        return tuple(resp.perturb_tip)
+    return SWEEP_PERTURBATION
+
+
+def bifurcation(scene: Scene, model: Model, analysis: BifurcationAnalysis, outdir: Path,
+                progress: Progress | None = None, *, executor: cf.Executor | None = None,
+                perturb: tuple[float, float] | None = None) -> Result:
+    """Sweep of omega or u, sampled stroboscopically or at peaks (Figs. 6-8, 11, 12, 14).
+
+    Runs through sweeps.run_sweep, resumable: finished values are checkpointed under
+    ``outdir/.sweep-bifurcation/<key hash>/`` and never recomputed. The key hashes the model,
+    the sweep settings and the numerics, so a changed scene starts a fresh folder.
+
+    Args:
+        scene, model, analysis, outdir, progress: as for every analysis.
+        executor: concurrent.futures executor for the chunks (default: a process pool with
+            os.cpu_count() workers, created and shut down here).
+        perturb: initial tip displacement (default: the response's perturb_tip, else
+            SWEEP_PERTURBATION).
+
+    Summary: ``parameter``, ``values``, ``samples`` (one list per value), ``record``,
+    ``sampling`` and ``checkpoints`` (the folder).
+    """
+    a = analysis
+    perturb = _sweep_perturbation(scene, model) if perturb is None else tuple(perturb)
+    u0 = _scene_u(scene, model)
+    q_eq = None
+    if a.parameter == "omega":
+        q_eq = _equilibrium(scene, model, u0, progress)[model.free]
+    model.set(u=u0, omega=scene.excitation.omega if scene.excitation else 0.0)
+    key = sweep_key(a.parameter, _sweep_settings(scene, model, a, perturb))
+    spec = PointSpec(token=key, pipe=model.pipe, supports=tuple(model.supports),
+                     params=model.params, flow=model.flow, base=model.base,
+                     gauss_points=model.gauss_points, analysis=a, numerics=scene.numerics,
+                     perturb=perturb, q_eq=q_eq)
+    folder = outdir / ".sweep-bifurcation" / key.split(":")[1]
+    values = a.values()
+    if progress is not None:
+        progress(f"bifurcation: {values.size} values of {a.parameter} "
+                 f"({values[0]:g} .. {values[-1]:g}, {a.sampling}), checkpoints in {folder}")
+    report = throttled(progress, 5.0)
+    owned = executor is None and values.size > 1 and (os.cpu_count() or 1) > 1
+    pool = default_executor() if owned else executor
+    try:
+        result = run_sweep(values, functools.partial(sweep_point, spec), checkpoint_dir=folder,
+                           executor=pool, warm_start=a.warm_start, key=key,
+                           progress=lambda done, total: report(
+                               f"bifurcation: {done}/{total} values done"))
+    finally:
+        if owned:
+            pool.shutdown(wait=True, cancel_futures=True)
+    samples = [np.asarray(s, dtype=float) for s in result.samples]
+    p = model.params
+    fixed = [f"u = {p.u:g}"] if a.parameter == "omega" else []
+    if model.base:
+        fixed.append(f"d0 = {p.d0:g}")
+        if a.parameter == "u":
+            fixed.append(f"omega = {p.omega:g}")
+    png = plots.bifurcation(
+        outdir / "bifurcation.png", values, samples,
+        xlabel=r"$\omega$" if a.parameter == "omega" else "$u$",
+        ylabel=f"${a.record.upper()}_{{tip}}$ displacement ({a.sampling})",
+        title=", ".join(fixed) or "no excitation")
+    summary = {"parameter": a.parameter, "values": values.tolist(),
+               "samples": [s.tolist() for s in samples], "record": a.record,
+               "sampling": a.sampling, "checkpoints": os.fspath(folder)}
+    lengths = [s.size for s in samples]
+    arrays = {"values": values, "samples_flat": np.concatenate(samples),
+              "samples_offsets": np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)}
+    return summary, arrays, [png]
+
+
+#: Analysis name -> function, as in the scene's [analysis.*] tables.
+ANALYSES: dict[str, Callable[..., Result]] = {
+    "static": static,
+    "modes": modes,
+    "stability": stability,
+    "response": response,
+    "bifurcation": bifurcation,
+}

@@ -1,0 +1,334 @@
+# SPDX-License-Identifier: MIT
+"""Command line: ``ancfpipe run SCENE.toml``, ``ancfpipe gallery`` and ``ancfpipe scenes``.
+
+``ancfpipe run SCENE.toml [-o DIR] [--json] [--reduced] [--analyses static,modes,...]``
+validates the scene, runs its analyses in file order and writes into DIR (default
+``out/<scene stem>``), each file atomically:
+
+* ``<analysis>.npz``: the analysis's arrays;
+* PNG plots (``static.png``, ``modes.png``, ``stability_argand.png``, ...);
+* ``summary.json``: ``title``, ``description``, ``scene`` (path), ``reduced``, ``version``,
+  ``analyses`` (name -> summary, in run order), ``wall_time`` (s per analysis and
+  ``total``) and ``files`` (every file written, relative to DIR, summary.json included).
+
+Progress goes to stderr; ``--json`` prints the summary as one JSON object on stdout and
+nothing else (nothing on failure). Exit status: 0 success, 1 computation failure (Newton,
+blow-up), 2 bad input (the scene, an option, a time step above the RK4 limit, an output
+folder that cannot be written), each with a one-line message on stderr.
+
+``ancfpipe gallery [-o gallery] [--reduced] [--only NAMES]`` runs every shipped scene into
+``gallery/<name>/`` and writes ``gallery/index.md``; ``ancfpipe scenes`` lists them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import replace
+from pathlib import Path
+from types import MappingProxyType
+
+import numpy as np
+
+from . import __version__, scenes
+from .analyses import ANALYSES, build_model, preflight
+from .errors import ComputationError, InputError
+from .plots import gallery_index
+from .scene import (
+    BifurcationAnalysis,
+    ResponseAnalysis,
+    Scene,
+    StabilityAnalysis,
+    load_scene,
+)
+from .sweeps import _atomic_write, _save_npz
+
+EXIT_OK, EXIT_FAILED, EXIT_INPUT = 0, 1, 2
+
+#: --reduced: time-integration budgets of the smoke-test variant of a scene.
+REDUCED_T_END = 2.0
+REDUCED_TRANSIENT = 1.0  # peaks; stroboscopic sweeps drop no transient (whole periods are long)
+REDUCED_RECORD = 2.0
+REDUCED_SAMPLES = 2
+REDUCED_PEAKS = 10
+#: --reduced stability grid. 1.0 would do for the scan, but eigen.stability refines u_cr by
+#: plain Newton jumps from the lower bracket, which fail for a jump of 0.5 near the L-pipe's
+#: u_cr (u = 7 -> 7.5); 0.5 keeps the first bisection jump at 0.25.
+REDUCED_U_STEP = 0.5
+
+
+# --------------------------------------------------------------------------- reduced scenes
+
+
+def reduce(scene: Scene) -> Scene:
+    """A reduced-resolution variant of any scene for smoke tests; geometry and mesh are kept.
+
+    Bifurcation: 3 values spanning the range, short transient and record. Response: t_end
+    cut to REDUCED_T_END, record_from scaled alike. Stability: u_step REDUCED_U_STEP and
+    tol 1e-2. Static and modes are cheap and unchanged.
+    """
+    reduced = {}
+    for name, a in scene.analyses.items():
+        if isinstance(a, BifurcationAnalysis):
+            span = a.stop - a.start
+            strobe = a.sampling == "stroboscopic"
+            a = replace(
+                a, step=span / 2.0 if span > 0 else a.step, periods=1,
+                t_transient=0.0 if strobe else min(a.t_transient, REDUCED_TRANSIENT),
+                t_record=min(a.t_record, REDUCED_RECORD),
+                samples=min(a.samples, REDUCED_SAMPLES if strobe else REDUCED_PEAKS))
+        elif isinstance(a, ResponseAnalysis):
+            t_end = min(a.t_end, REDUCED_T_END)
+            a = replace(a, t_end=t_end, record_from=a.record_from * t_end / a.t_end)
+        elif isinstance(a, StabilityAnalysis):
+            a = replace(a, u_step=max(a.u_step, REDUCED_U_STEP), tol=max(a.tol, 1e-2))
+        reduced[name] = a
+    return replace(scene, analyses=MappingProxyType(reduced))
+
+
+# --------------------------------------------------------------------------- output
+
+
+def _jsonable(obj):
+    """Plain JSON data: numpy scalars and arrays converted, NaN and infinities -> None."""
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, np.generic):
+        return _jsonable(obj.item())
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, Path):
+        return os.fspath(obj)
+    return obj
+
+
+def _write_json(path: Path, data: dict) -> None:
+    text = json.dumps(data, indent=1, allow_nan=False).encode("utf-8") + b"\n"
+    _atomic_write(path, lambda handle: handle.write(text))
+
+
+class _Progress:
+    """Timestamped progress lines on stderr."""
+
+    def __init__(self, quiet: bool = False):
+        self.t0 = time.monotonic()
+        self.quiet = quiet
+
+    def __call__(self, message: str) -> None:
+        if not self.quiet:
+            print(f"ancfpipe [{time.monotonic() - self.t0:7.1f} s] {message}", file=sys.stderr,
+                  flush=True)
+
+
+def _selected(scene: Scene, names: str | None) -> list[str]:
+    """Analyses to run, in file order; ``names`` is a comma-separated subset or None."""
+    present = list(scene.analyses)
+    if names is None:
+        return present
+    wanted = [n.strip() for n in names.split(",") if n.strip()]
+    for name in wanted:
+        if name not in ANALYSES:
+            raise InputError("--analyses", f"unknown analysis {name!r}",
+                             f"choose from {', '.join(ANALYSES)}")
+        if name not in present:
+            raise InputError("--analyses", f"the scene has no [analysis.{name}] table",
+                             f"it has: {', '.join(present) or 'none'}", scene.source)
+    return [n for n in present if n in wanted]
+
+
+def run_scene(scene: Scene, outdir: Path, analyses: Sequence[str] | None = None,
+              progress: Callable[[str], None] | None = None, reduced: bool = False,
+              executor=None, model=None) -> dict:
+    """Run the scene's analyses into ``outdir``; return the summary written to summary.json.
+
+    ``model`` is the scene's model if already built and preflighted (analyses.build_model,
+    analyses.preflight); ``executor`` goes to the bifurcation sweep.
+
+    Raises:
+        InputError: bad input. Found before any computation where possible; if found
+            during an analysis, summary.json holds the analyses completed and ``error``.
+        ComputationError: a failed computation; summary.json likewise.
+    """
+    progress = progress or (lambda message: None)
+    names = list(scene.analyses) if analyses is None else list(analyses)
+    if model is None:
+        model = build_model(scene)
+        preflight(scene, model)
+    outdir.mkdir(parents=True, exist_ok=True)
+    summary: dict = {"title": scene.title, "description": scene.description,
+                     "scene": scene.source, "reduced": reduced, "version": __version__,
+                     "analyses": {}, "wall_time": {}, "files": []}
+    files: list[Path] = []
+    start = time.monotonic()
+
+    def finish(error: str | None = None) -> dict:
+        summary["wall_time"]["total"] = time.monotonic() - start
+        if error is not None:
+            summary["error"] = error
+        path = outdir / "summary.json"
+        summary["files"] = [os.fspath(p.relative_to(outdir)) for p in files + [path]]
+        clean = _jsonable(summary)
+        _write_json(path, clean)
+        return clean
+
+    for name in names:
+        progress(f"{name}: start")
+        t0 = time.monotonic()
+        try:
+            kwargs = {"executor": executor} if name == "bifurcation" else {}
+            result, arrays, pngs = ANALYSES[name](scene, model, scene.analyses[name], outdir,
+                                                  progress, **kwargs)
+        except (ComputationError, InputError) as err:
+            finish(f"{name}: {_message(err)}")
+            raise
+        npz = outdir / f"{name}.npz"
+        _save_npz(npz, {k: np.asarray(v) for k, v in arrays.items()})
+        files += [npz, *pngs]
+        summary["analyses"][name] = result
+        summary["wall_time"][name] = time.monotonic() - t0
+        progress(f"{name}: done in {time.monotonic() - t0:.1f} s")
+    return finish()
+
+
+def _message(err: BaseException) -> str:
+    """One line: the error text plus any notes (e.g. the sweep point that failed)."""
+    parts = [str(err)] + list(getattr(err, "__notes__", []))
+    return " ".join(" ".join(p.split()) for p in parts if p)
+
+
+def _fail(err: BaseException, code: int) -> int:
+    kind = "input error" if code == EXIT_INPUT else "computation failed"
+    print(f"ancfpipe: {kind}: {_message(err)}", file=sys.stderr, flush=True)
+    return code
+
+
+# --------------------------------------------------------------------------- commands
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    scene = load_scene(args.scene)
+    if args.reduced:
+        scene = reduce(scene)
+    names = _selected(scene, args.analyses)
+    outdir = Path(args.output) if args.output else Path("out") / Path(args.scene).stem
+    model = build_model(scene)
+    preflight(scene, model)  # everything refusable is refused before any output
+    progress = _Progress(quiet=args.quiet)
+    progress(f"{scene.title}: {', '.join(names) or 'no analyses'}"
+             + (" (reduced)" if args.reduced else ""))
+    summary = run_scene(scene, outdir, names, progress, reduced=args.reduced, model=model)
+    progress(f"finished in {summary['wall_time']['total']:.1f} s; files written:")
+    if not args.quiet:
+        for name in summary["files"]:
+            print(f"  {outdir / name}", file=sys.stderr)
+    if args.json:
+        sys.stdout.write(json.dumps(summary, allow_nan=False) + "\n")
+        sys.stdout.flush()
+    return EXIT_OK
+
+
+def _cmd_gallery(args: argparse.Namespace) -> int:
+    names = scenes.names()
+    if args.only:
+        wanted = [n.strip().removesuffix(".toml") for n in args.only.split(",") if n.strip()]
+        unknown = [n for n in wanted if n not in names]
+        if unknown:
+            raise InputError("--only", f"unknown scene {unknown[0]!r}",
+                             f"shipped scenes: {', '.join(names)}")
+        names = [n for n in names if n in wanted]
+    root = Path(args.output)
+    progress = _Progress(quiet=args.quiet)
+    entries, failed = [], []
+    for name in names:
+        scene = load_scene(scenes.path(name))
+        if args.reduced:
+            scene = reduce(scene)
+        progress(f"gallery: {name} ({scene.title})")
+        t0 = time.monotonic()
+        try:
+            summary = run_scene(scene, root / name, None, progress, reduced=args.reduced)
+        except (ComputationError, InputError) as err:
+            failed.append(name)
+            progress(f"gallery: {name} FAILED: {_message(err)}")
+            continue
+        wall = time.monotonic() - t0
+        note = f"`{name}.toml`, {wall:.1f} s wall time" + (", reduced" if args.reduced else "")
+        pngs = [f for f in summary["files"] if f.endswith(".png")]
+        for k, png in enumerate(pngs):  # the description once, under the scene's first plot
+            caption = f"{scene.description} ({note})" if k == 0 and scene.description else note
+            entries.append((f"{scene.title}: {Path(png).stem}", f"{name}/{png}", caption))
+    index = gallery_index(root / "index.md", entries, heading="ancfpipe gallery")
+    progress(f"gallery: {len(names) - len(failed)} of {len(names)} scenes done; index {index}")
+    if failed:
+        print(f"ancfpipe: computation failed for {', '.join(failed)}", file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
+
+
+def _cmd_scenes(args: argparse.Namespace) -> int:
+    for name in scenes.names():
+        scene = load_scene(scenes.path(name))
+        print(f"{name:32s} {scene.title}")
+    return EXIT_OK
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="ancfpipe",
+        description="Nonlinear statics, stability and dynamics of planar pipes conveying fluid.")
+    parser.add_argument("--version", action="version", version=f"ancfpipe {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    run = sub.add_parser("run", help="run the analyses of a scene file")
+    run.add_argument("scene", metavar="SCENE.toml", help="scene file (see docs/scenes.md)")
+    run.add_argument("-o", "--output", metavar="DIR", help="output folder (default out/<stem>)")
+    run.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    run.add_argument("--reduced", action="store_true",
+                     help="reduced-resolution variant for smoke tests")
+    run.add_argument("--analyses", metavar="NAMES",
+                     help="comma-separated subset: " + ",".join(ANALYSES))
+    run.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+    run.set_defaults(func=_cmd_run)
+
+    gallery = sub.add_parser("gallery", help="run every shipped scene into a gallery")
+    gallery.add_argument("-o", "--output", metavar="DIR", default="gallery",
+                         help="gallery folder (default gallery)")
+    gallery.add_argument("--reduced", action="store_true", help="reduced-resolution scenes")
+    gallery.add_argument("--only", metavar="NAMES", help="comma-separated scene names")
+    gallery.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+    gallery.set_defaults(func=_cmd_gallery)
+
+    listing = sub.add_parser("scenes", help="list the shipped scenes")
+    listing.set_defaults(func=_cmd_scenes)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``ancfpipe`` command; returns the exit status."""
+    args = _parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except InputError as err:
+        return _fail(err, EXIT_INPUT)
+    except ComputationError as err:
+        return _fail(err, EXIT_FAILED)
+    except OSError as err:  # e.g. an output folder that cannot be written
+        name = f" {err.filename}" if getattr(err, "filename", None) else ""
+        print(f"ancfpipe: cannot write{name}: {err.strerror or err}", file=sys.stderr)
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        print("ancfpipe: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
