@@ -570,6 +570,9 @@ def _sweep_perturbation(scene: Scene, model: Model) -> tuple[float, float]:
     """
     if not _tip_is_free(model):
         return (0.0, 0.0)
+    sweep = next((a for a in scene.analyses.values() if isinstance(a, BifurcationAnalysis)), None)
+    if sweep is not None and sweep.perturb_tip is not None:
+        return tuple(sweep.perturb_tip)
     resp = next((a for a in scene.analyses.values() if isinstance(a, ResponseAnalysis)), None)
     if resp is not None and any(resp.perturb_tip):
         return tuple(resp.perturb_tip)

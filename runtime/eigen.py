@@ -16,7 +16,7 @@ import scipy.linalg as sla
 from scipy.optimize import linear_sum_assignment
 
 from .model import Model
-from .statics import continuation, newton
+from .statics import continuation
 
 GROWTH_TOL = 1e-7  # growth rates (Re lambda) below this count as neutral (roundoff)
 
@@ -143,8 +143,8 @@ def stability(model: Model, u_max: float, u_min: float = 0.0, u_step: float = 0.
     spec_hi = specs[first]
     while hi - lo > tol:
         mid = 0.5 * (lo + hi)
-        model.set(u=mid)
-        q_mid, _, _ = newton(model, q_lo, newton_tol)
+        q_mid = continuation(model, [mid], u_step=u_step, tol=newton_tol, u_start=lo,
+                             q_start=q_lo).q[0][model.free]
         s = spectrum(model, q_mid)
         if _unstable(s):
             hi, spec_hi = mid, s

@@ -195,6 +195,8 @@ class BifurcationAnalysis:
         sampling: "stroboscopic" (once per forcing period) or "peaks" (local maxima).
         warm_start: Start each value from the end state of the previous one.
         record: Tip coordinate sampled, "x" or "y".
+        perturb_tip: Initial tip displacement (dx, dy) of a cold start, or None: the
+            response's perturb_tip if the scene has one, else (0, 0.001).
     """
 
     parameter: str
@@ -208,6 +210,7 @@ class BifurcationAnalysis:
     sampling: str
     warm_start: bool
     record: str
+    perturb_tip: tuple[float, float] | None = None
 
     def values(self) -> np.ndarray:
         """Return the swept values start, start + step, ... up to stop (inclusive)."""
@@ -591,7 +594,8 @@ def _modes(t: _Table, ctx: dict) -> ModesAnalysis:
 
 
 def _stability(t: _Table, ctx: dict) -> StabilityAnalysis:
-    u_min = t.number("u_min", 0.0)
+    u_min = t.number("u_min", 0.0, ge=0.0,
+                     fix="the scan starts from the static path at u = 0; give u_min >= 0")
     u_max = t.number("u_max", gt=u_min, fix=f"give u_max > u_min = {u_min:g}")
     return StabilityAnalysis(u_min, u_max, t.number("u_step", ctx["numerics"].u_step, gt=0.0),
                              t.number("tol", 1e-4, gt=0.0))
@@ -637,6 +641,7 @@ def _bifurcation(t: _Table, ctx: dict) -> BifurcationAnalysis:
         sampling=sampling,
         warm_start=t.boolean("warm_start", True),
         record=t.string("record", "x", ("x", "y")),
+        perturb_tip=t.pair("perturb_tip", None),
     )
 
 
@@ -646,7 +651,8 @@ _ANALYSIS_KEYS = {
     "stability": (("u_min", "u_max", "u_step", "tol"), _stability),
     "response": (("t_end", "record_from", "perturb_tip", "u", "dt", "output_every"), _response),
     "bifurcation": (("parameter", "start", "stop", "step", "samples", "t_transient", "periods",
-                     "t_record", "sampling", "warm_start", "record"), _bifurcation),
+                     "t_record", "sampling", "warm_start", "record", "perturb_tip"),
+                    _bifurcation),
 }
 
 
