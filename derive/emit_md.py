@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from . import energies, lagrange, shape
+from . import lagrange, shape
 from . import kinematics as kin
 from .params import OTHER_SYMBOLS, PARAMS
 

@@ -46,7 +46,7 @@ from .scene import (
     StabilityAnalysis,
     load_scene,
 )
-from .sweeps import _atomic_write, _save_npz
+from . import atomic
 
 EXIT_OK, EXIT_FAILED, EXIT_INPUT = 0, 1, 2
 
@@ -113,7 +113,7 @@ def _jsonable(obj):
 
 def _write_json(path: Path, data: dict) -> None:
     text = json.dumps(data, indent=1, allow_nan=False).encode("utf-8") + b"\n"
-    _atomic_write(path, lambda handle: handle.write(text))
+    atomic.write_bytes(path, text)
 
 
 class _Progress:
@@ -191,7 +191,7 @@ def run_scene(scene: Scene, outdir: Path, analyses: Sequence[str] | None = None,
             finish(f"{name}: {_message(err)}")
             raise
         npz = outdir / f"{name}.npz"
-        _save_npz(npz, {k: np.asarray(v) for k, v in arrays.items()})
+        atomic.save_npz(npz, {k: np.asarray(v) for k, v in arrays.items()})
         files += [npz, *pngs]
         summary["analyses"][name] = result
         summary["wall_time"][name] = time.monotonic() - t0

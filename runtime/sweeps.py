@@ -15,9 +15,11 @@ import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, BinaryIO
+from typing import Any
 
 import numpy as np
+
+from . import atomic
 
 __all__ = ["SweepResult", "run_sweep", "sweep_key"]
 
@@ -37,24 +39,8 @@ _STOP_PREFIX = ".stop-"
 # --------------------------------------------------------------------------- atomic files
 
 
-def _atomic_write(path: Path, write: Callable[[BinaryIO], None]) -> None:
-    """Write through a temporary file in the same folder, fsync, then os.replace."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            write(handle)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-
-
-def _save_npz(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
-    _atomic_write(path, lambda handle: np.savez(handle, **arrays))
+_atomic_write = atomic.write
+_save_npz = atomic.save_npz
 
 
 def _point_path(checkpoint_dir: Path, index: int) -> Path:
