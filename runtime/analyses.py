@@ -579,6 +579,14 @@ def _sweep_perturbation(scene: Scene, model: Model) -> tuple[float, float]:
     return SWEEP_PERTURBATION
 
 
+def sweep_cost(a: BifurcationAnalysis, values: np.ndarray) -> np.ndarray:
+    """Relative simulated time per value: the transient plus the recording (stroboscopic:
+    ``samples * periods`` forcing periods, longer at low omega)."""
+    if a.sampling == "stroboscopic" and a.parameter == "omega":
+        return a.t_transient + a.samples * a.periods * 2 * np.pi / values + 1e-9
+    return np.full(values.shape, a.t_transient + a.t_record + 1e-9)
+
+
 def bifurcation(scene: Scene, model: Model, analysis: BifurcationAnalysis, outdir: Path,
                 progress: Progress | None = None, *, executor: cf.Executor | None = None,
                 perturb: tuple[float, float] | None = None) -> Result:
@@ -621,6 +629,7 @@ def bifurcation(scene: Scene, model: Model, analysis: BifurcationAnalysis, outdi
     try:
         result = run_sweep(values, functools.partial(sweep_point, spec), checkpoint_dir=folder,
                            executor=pool, warm_start=a.warm_start, key=key,
+                           cost=sweep_cost(a, values),
                            progress=lambda done, total: report(
                                f"bifurcation: {done}/{total} values done"))
     finally:

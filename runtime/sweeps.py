@@ -270,12 +270,22 @@ class _Chunk:
     known_states: dict[int, State]
 
 
+def _blocks(n: int, n_chunks: int, cost: np.ndarray | None) -> list[np.ndarray]:
+    """Contiguous index blocks of about equal total cost (equal length without a cost)."""
+    if cost is None:
+        return np.array_split(np.arange(n), n_chunks)
+    edges = np.cumsum(cost) / np.sum(cost)
+    cuts = np.searchsorted(edges, np.arange(1, n_chunks) / n_chunks, side="left") + 1
+    return np.split(np.arange(n), np.unique(np.clip(cuts, 1, max(n - 1, 1))))
+
+
 def _plan_chunks(
-    values: np.ndarray, n_chunks: int, done: Mapping[int, tuple[np.ndarray, State]]
+    values: np.ndarray, n_chunks: int, done: Mapping[int, tuple[np.ndarray, State]],
+    cost: np.ndarray | None = None,
 ) -> list[_Chunk]:
     """Contiguous chunks that still have work, with the checkpointed warm states they need."""
     chunks = []
-    for block in np.array_split(np.arange(values.size), n_chunks):
+    for block in _blocks(values.size, n_chunks, cost):
         if block.size == 0:
             continue
         start = int(block[0])
@@ -408,6 +418,7 @@ def run_sweep(
     warm_start: bool = True,
     progress: Progress | None = None,
     key: str = "",
+    cost: Sequence[float] | np.ndarray | None = None,
 ) -> SweepResult:
     """Evaluate ``task`` over ``values`` in parallel contiguous chunks, resumably.
 
@@ -434,6 +445,8 @@ def run_sweep(
         progress: ``progress(done, total)`` called in the parent as points finish.
         key: Identity of the sweep, e.g. :func:`sweep_key`; stored in manifest.json with
             ``values``. A folder holding another sweep raises ValueError.
+        cost: Relative cost of each value (positive); chunks are cut at equal total cost so
+            that the workers finish together (e.g. omega sweeps: low omega costs more).
 
     Returns:
         The SweepResult in the order of ``values``.
@@ -453,7 +466,12 @@ def run_sweep(
     done = _load_finished(folder, vals)
     workers = _worker_count(executor)
     chunk_count = max(1, min(int(n_chunks or workers), max(vals.size, 1)))
-    chunks = _plan_chunks(vals, chunk_count, done)
+    weights = None
+    if cost is not None:
+        weights = np.asarray(cost, dtype=float)
+        if weights.shape != vals.shape or not np.all(weights > 0):
+            raise ValueError("cost must give one positive number per value")
+    chunks = _plan_chunks(vals, chunk_count, done, weights)
     reporter = _Reporter(progress, vals.size, len(done), folder)
     reporter.report()
     if len(chunks) <= 1 or workers <= 1:

@@ -279,3 +279,14 @@ def test_point_file_contents(tmp_path):
         assert set(data.files) == {"value", "samples", "state"}
         assert float(data["value"]) == VALUES[1]
     assert sweeps.MANIFEST in {p.name for p in tmp_path.iterdir()}
+
+
+def test_cost_weighted_chunks_balance_the_work():
+    from ancfpipe.sweeps import _blocks
+
+    cost = np.r_[np.full(10, 9.0), np.ones(90)]  # the first tenth is as costly as the rest
+    blocks = _blocks(100, 2, cost)
+    assert [b[0] for b in blocks] == [0, 10] and sum(b.size for b in blocks) == 100
+    totals = [cost[b].sum() for b in blocks]
+    assert abs(totals[0] - totals[1]) <= cost.max()
+    assert [b.size for b in _blocks(7, 3, None)] == [3, 2, 2]
