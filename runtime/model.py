@@ -84,6 +84,7 @@ class Model:
         self.q0 = self.pipe.reference_coordinates()
         self._mass = self._asm.matrix("jac_qdd")
         self._free = np.array(self.dofmap.free, dtype=np.intp)
+        self._mass_chol: np.ndarray | None = None
 
     # -- parameters -----------------------------------------------------------------------
     def set(self, **changes: float) -> None:
@@ -199,12 +200,14 @@ class Model:
         C = self.gyroscopic()
         K = self.flow_stiffness()
         kb = band_width(self.pipe, f)
+        if self._mass_chol is None:  # M is constant: factorised once per model
+            self._mass_chol = np.ascontiguousarray(cholesky_banded(to_band(M, kb, upper=True)))
         fixed = self.dofmap.fixed
         load = K[np.ix_(f, fixed)] @ self.dofmap.fixed_values if fixed.size else np.zeros(f.size)
         base = self.base_inertia()[f]
         return _core.FirstOrder(self._asm, np.array(f, dtype=np.intp),
                                 np.array(self.full(self.q0[f]), dtype=float),
-                                np.ascontiguousarray(cholesky_banded(to_band(M, kb, upper=True))),
+                                self._mass_chol,
                                 to_band(C[np.ix_(f, f)], kb), to_band(K[np.ix_(f, f)], kb),
                                 np.array(load, dtype=float), np.array(base, dtype=float),
                                 bool(self.flow), bool(self.base), to_band(M, kb))
