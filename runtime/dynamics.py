@@ -202,14 +202,27 @@ def simulate(model: Model, y0: np.ndarray, t_end: float, t0: float = 0.0,
 
 
 def tip_perturbation(model: Model, q_free: np.ndarray, dtip: tuple[float, float]) -> np.ndarray:
-    """q_free plus the static shape (K_T^-1 of tip loads) that moves the tip by ``dtip``."""
+    """q_free plus the static shape of a tip load along ``dtip`` that moves the tip by |dtip|
+    in that direction (eq. 9 tangent; the tip may also move a little across it).
+
+    A single load along dtip is used, not an exact 2x2 fit of both tip components: with the
+    flow's follower stiffness the tip compliance can be nearly singular (the L-pipe near
+    u = 10), and an exact fit then needs huge loads and a far-from-static start.
+    """
     slots, _ = _tip_slots(model)
     if np.any(slots < 0):
         raise InputError("analysis.response.perturb_tip", "the tip position is held by a support",
                          "perturb a free end, or leave perturb_tip out")
-    K = model.static_tangent(q_free)
-    F = np.zeros((model.n_free, 2))
-    F[slots[0], 0] = F[slots[1], 1] = 1.0
-    D = sla.solve(K, F)
-    coef = sla.solve(D[slots], np.asarray(dtip, float))
-    return q_free + D @ coef
+    d = np.asarray(dtip, float)
+    size = float(np.hypot(*d))
+    if size == 0.0:
+        return np.array(q_free, dtype=float)
+    e = d / size
+    F = np.zeros(model.n_free)
+    F[slots] = e
+    D = sla.solve(model.static_tangent(q_free), F)
+    along = float(e @ D[slots])
+    if abs(along) < 1e-12 * np.abs(D).max():
+        raise ComputationError("a tip load along perturb_tip does not move the tip along it; "
+                               "perturb in another direction")
+    return q_free + (size / along) * D

@@ -158,3 +158,16 @@ def test_pinned_pinned_free_l_pipe():
     q = path.q[0].reshape(-1, 4)
     np.testing.assert_allclose(q[[0, 4], :2], pipe.nodes[[0, 4], :2], atol=0)
     assert np.abs(q[-1, :2] - pipe.nodes[-1, :2]).max() > 1e-3  # the free arm deflects
+
+
+def test_tip_perturbation_is_small_where_the_tip_compliance_is_nearly_singular():
+    """Near u = 10 the L-pipe's 2x2 tip compliance is nearly singular (follower stiffness): a
+    single load along perturb_tip still gives a start close to the equilibrium."""
+    m = cases.l_cantilever(0.5)
+    q = statics.continuation(m, [10.0]).q[0][m.free]
+    moved = dynamics.tip_perturbation(m, q, (0.0, 1e-3))
+    i = np.searchsorted(m.free, 4 * m.pipe.tip_node)
+    d_tip = moved[i:i + 2] - q[i:i + 2]
+    assert d_tip[1] == pytest.approx(1e-3, rel=0.05)  # along dtip, to first order
+    assert np.abs(moved - q).max() < 0.05
+    assert np.abs(m.static_residual(moved)).max() < 1.0
