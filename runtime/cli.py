@@ -236,6 +236,26 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _gallery_entries(root: Path) -> list[tuple[str, str, str]]:
+    """Index entries (title, png, caption) from each scene folder's summary.json, in scene
+    order, so that rerunning some scenes (--only) keeps the others in the index."""
+    entries = []
+    for name in scenes.names():
+        path = root / name / "summary.json"
+        if not path.exists():
+            continue
+        summary = json.loads(path.read_text(encoding="utf-8"))
+        wall = summary.get("wall_time", {}).get("total", float("nan"))
+        note = f"`{name}.toml`, {wall:.1f} s wall time" + (
+            ", reduced" if summary.get("reduced") else "")
+        pngs = [f for f in summary["files"] if f.endswith(".png")]
+        for k, png in enumerate(pngs):  # the description once, under the scene's first plot
+            text = summary.get("description") or ""
+            caption = f"{text} ({note})" if k == 0 and text else note
+            entries.append((f"{summary['title']}: {Path(png).stem}", f"{name}/{png}", caption))
+    return entries
+
+
 def _cmd_gallery(args: argparse.Namespace) -> int:
     names = scenes.names()
     if args.only:
@@ -247,25 +267,19 @@ def _cmd_gallery(args: argparse.Namespace) -> int:
         names = [n for n in names if n in wanted]
     root = Path(args.output)
     progress = _Progress(quiet=args.quiet)
-    entries, failed = [], []
+    failed = []
     for name in names:
         scene = load_scene(scenes.path(name))
         if args.reduced:
             scene = reduce(scene)
         progress(f"gallery: {name} ({scene.title})")
-        t0 = time.monotonic()
         try:
-            summary = run_scene(scene, root / name, None, progress, reduced=args.reduced)
+            run_scene(scene, root / name, None, progress, reduced=args.reduced)
         except (ComputationError, InputError) as err:
             failed.append(name)
             progress(f"gallery: {name} FAILED: {_message(err)}")
             continue
-        wall = time.monotonic() - t0
-        note = f"`{name}.toml`, {wall:.1f} s wall time" + (", reduced" if args.reduced else "")
-        pngs = [f for f in summary["files"] if f.endswith(".png")]
-        for k, png in enumerate(pngs):  # the description once, under the scene's first plot
-            caption = f"{scene.description} ({note})" if k == 0 and scene.description else note
-            entries.append((f"{scene.title}: {Path(png).stem}", f"{name}/{png}", caption))
+    entries = _gallery_entries(root)  # every scene run so far, also by earlier --only runs
     index = gallery_index(root / "index.md", entries, heading="ancfpipe gallery")
     progress(f"gallery: {len(names) - len(failed)} of {len(names)} scenes done; index {index}")
     if failed:
