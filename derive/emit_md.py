@@ -68,7 +68,8 @@ DEVIATIONS = (
      "derive asserts the cancellation; tests/derive/test_eq3.py::test_base_velocity_terms_cancel"),
     ("Integrals over reference arc length ds0 = sqrt(g0) dx (eq. 3 integrates over dx). "
      "Changes M and the u^2 term on curved elements by O(g0 - 1) and makes the cancellation "
-     "above exact on curved elements.", "tests/derive/test_eq3.py"),
+     "above exact on curved elements.",
+     "tests/derive/test_eq3.py::test_curved_element_differs_from_eq3_by_the_measure"),
     ("Outflow mass flux is beta U (A.7: da.(v_F - v_P) = a A_F U), the fluid's reference-"
      "length flux; the fourth term of eq. (1) vanishes since v_F - v_P is independent of "
      "q_dot.", "derive asserts it"),
@@ -143,7 +144,8 @@ def derivation_md(banner: str, counts: dict) -> str:
             "undeformed pipe, and the base-velocity cancellation is exact on curved elements. "
             "Quadrature is Gauss-Legendre with the points and weights passed at run time "
             "(`ap_rule`), so the order changes without regenerating; the runtime default is 5 "
-            "points (tests/unit/test_quadrature.py shows convergence).", "",
+            "points (tests/integration/test_runtime.py::test_gauss_quadrature_converges: the "
+            "complex frequencies at u = 7 change by < 1e-6 from 5 to 7 points).", "",
             "## Kernels", "",
             "Signature and conventions: `generated/ancfpipe_kernels.h`. Inputs: "
             "`q[8]`, `qd[8]`, `qdd[8]` = $[x_a, y_a, x_a', y_a', x_b, y_b, x_b', y_b']$ and "
