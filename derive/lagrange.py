@@ -9,7 +9,7 @@ Equation (1) (Irschik and Holl 2002), per element, with the residual convention 
 Every density is written in *point quantities* (r', r'', v = S q_dot, r_dot' = S' q_dot,
 a = S q_dd); derivatives with respect to the nodal coordinates follow by the chain rule
 through the shape-function values, which stay symbols (N, dN, ddN) so that one quadrature
-point's integrand is derived once and looped over in C (MODEL.md point 13).
+point's integrand is derived once and looped over in C (docs/model.md row 16).
 """
 
 from __future__ import annotations
@@ -184,8 +184,8 @@ def shapes_to_polynomials(expr):
 def _base_velocity_residue(terms: Terms) -> sp.Matrix:
     """int_0^l (w_b_dot terms of the interior) dx + [w_b_dot terms of the outflow]_0^l.
 
-    The interior terms come from -dT/dq (fluid momentum along the tangent, S'^T: MODEL.md
-    point 6); they integrate exactly to the outflow terms, so a uniform frame velocity does
+    The interior terms come from -dT/dq (fluid momentum along the tangent, S'^T: docs/model.md
+    row 6); they integrate exactly to the outflow terms, so a uniform frame velocity does
     not load the pipe (Galilean invariance). Returns the exact residue (zero).
     """
     interior = terms.inertia_rate - terms.inertia_gradient

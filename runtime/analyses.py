@@ -225,7 +225,7 @@ def preflight(scene: Scene, model: Model) -> None:
 
     Refuses a stability scan below u = 0 (the scan continues the statics upwards from 0),
     a tip perturbation of a held tip, and a time step above the RK4 stability limit
-    (checked about the reference state: the limit hardly depends on the state, MODEL.md 11).
+    (checked about the reference state: the limit hardly depends on the state, docs/model.md row 11).
 
     Raises:
         InputError: naming the key.

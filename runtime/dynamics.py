@@ -2,7 +2,7 @@
 """Time integration of eq. (5) with the paper's fixed-step RK4, the whole loop in C.
 
 The step is checked against the RK4 stability region for every eigenvalue of the linearised
-system at the start state (MODEL.md point 11: |lambda|max grows with Pi0 and the mesh, and
+system at the start state (docs/model.md row 11: |lambda|max grows with Pi0 and the mesh, and
 RK4 is stable up to about 2.83/|lambda|max). Time is dimensionless (tau of eq. 4).
 """
 

@@ -72,7 +72,7 @@ def continuation(model: Model, targets: Sequence[float], u_step: float = 0.25,
     """Follow the equilibrium from (u_start, q_start) through increasing target velocities.
 
     The step in u is at most ``u_step``, halved when Newton fails, and the predictor is the
-    path tangent dq/du = -K^-1 dR/du (MODEL.md point 10: a jump of 1 in u fails near u = 9).
+    path tangent dq/du = -K^-1 dR/du (docs/model.md row 10: a jump of 1 in u fails near u = 9).
     The model's u is left at the last target. Raises ComputationError if the step collapses.
     """
     targets = np.asarray(sorted(float(t) for t in targets))

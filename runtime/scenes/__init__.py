@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: MIT
 """Shipped scenes: one TOML file per figure of the paper (and Table 1)."""
 
+import re
 from pathlib import Path
 
 DIR = Path(__file__).resolve().parent
@@ -12,5 +13,8 @@ def path(name: str) -> Path:
 
 
 def names() -> list[str]:
-    """Names of all shipped scenes."""
-    return sorted(p.stem for p in DIR.glob("*.toml"))
+    """Names of all shipped scenes, in natural order (fig2 before fig10)."""
+    def key(name: str) -> list:
+        return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", name)]
+
+    return sorted((p.stem for p in DIR.glob("*.toml")), key=key)

@@ -45,7 +45,7 @@ def test_free_end_moves_up_left_then_down_right():
 
 
 def test_continuation_needs_small_steps_and_adapts():
-    """A single jump of 1 in u fails near u = 9..11 (MODEL.md point 10); the adaptive
+    """A single jump of 1 in u fails near u = 9..11 (docs/model.md row 10); the adaptive
     continuation gets there from a coarse requested step by halving."""
     m, path = l_path()
     m.set(u=11.0)
@@ -57,7 +57,7 @@ def test_continuation_needs_small_steps_and_adapts():
 
 def test_straight_cantilever_does_not_deflect_under_flow():
     """The clamp's fixed slope (the unit tangent, not 0) leaves a load that balances the flow
-    terms exactly (MODEL.md point 5): the straight pipe stays straight."""
+    terms exactly (docs/model.md row 8): the straight pipe stays straight."""
     m = cases.straight_cantilever(0.2)
     path = statics.continuation(m, [5.0])
     np.testing.assert_allclose(path.q[0], m.q0, atol=1e-12)
@@ -124,7 +124,7 @@ def test_rk4_step_limit_and_refusal():
     m.set(u=5.0)
     q = m.q0[m.free]
     s = dynamics.choose_step(m, q)
-    assert s.dt_max == pytest.approx(2.83 / s.rho, rel=0.02)  # MODEL.md point 11
+    assert s.dt_max == pytest.approx(2.83 / s.rho, rel=0.02)  # docs/model.md row 11
     assert 2.3e-4 < s.dt_max < 2.7e-4 and "stiff" in s.note
     with pytest.raises(InputError, match="above the RK4 stability limit"):
         dynamics.choose_step(m, q, dt=1.05 * s.dt_max)
