@@ -161,12 +161,22 @@ cdef class Assembly:
         """Replace the parameter vector (e.g. a new u in a continuation)."""
         self.p[:] = p
 
-    cdef void _vector(self, int k, const double *q, const double *qd, const double *qdd,
-                      double t, double *out) noexcept nogil:
-        cdef double buf[8]
+    cdef inline void _element(self, ap_kernel *f, int e, const double *q, const double *qd,
+                              const double *qdd, double t, double *buf) noexcept nogil:
+        """Gather element e's coordinates and call kernel f into buf."""
         cdef double qe[8]
         cdef double qde[8]
         cdef double qdde[8]
+        cdef int i
+        for i in range(8):
+            qe[i] = q[self.dofs[e, i]]
+            qde[i] = qd[self.dofs[e, i]]
+            qdde[i] = qdd[self.dofs[e, i]]
+        f(buf, qe, qde, qdde, &self.refs[e, 0], &self.p[0], t, &self.rule)
+
+    cdef void _vector(self, int k, const double *q, const double *qd, const double *qdd,
+                      double t, double *out) noexcept nogil:
+        cdef double buf[8]
         cdef int e, i
         cdef ap_kernel *f
         memset(out, 0, self.n * sizeof(double))
@@ -174,20 +184,13 @@ cdef class Assembly:
             f = _slot(self.var[e], k)
             if f == NULL:
                 continue
-            for i in range(8):
-                qe[i] = q[self.dofs[e, i]]
-                qde[i] = qd[self.dofs[e, i]]
-                qdde[i] = qdd[self.dofs[e, i]]
-            f(buf, qe, qde, qdde, &self.refs[e, 0], &self.p[0], t, &self.rule)
+            self._element(f, e, q, qd, qdd, t, buf)
             for i in range(8):
                 out[self.dofs[e, i]] += buf[i]
 
     cdef void _matrix(self, int k, const double *q, const double *qd, const double *qdd,
                       double t, double *out) noexcept nogil:
         cdef double buf[64]
-        cdef double qe[8]
-        cdef double qde[8]
-        cdef double qdde[8]
         cdef int e, i, j
         cdef ap_kernel *f
         memset(out, 0, self.n * self.n * sizeof(double))
@@ -195,11 +198,7 @@ cdef class Assembly:
             f = _slot(self.var[e], k)
             if f == NULL:
                 continue
-            for i in range(8):
-                qe[i] = q[self.dofs[e, i]]
-                qde[i] = qd[self.dofs[e, i]]
-                qdde[i] = qdd[self.dofs[e, i]]
-            f(buf, qe, qde, qdde, &self.refs[e, 0], &self.p[0], t, &self.rule)
+            self._element(f, e, q, qd, qdd, t, buf)
             for i in range(8):
                 for j in range(8):
                     out[self.dofs[e, i] * self.n + self.dofs[e, j]] += buf[8 * i + j]
