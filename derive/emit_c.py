@@ -212,10 +212,17 @@ def variant_file(variant: lagrange.Variant, banner: str, derive_hash: str):
     """Text of generated/ap_<variant>.c and the lowered kernels (shared ones not repeated)."""
     common = shared(variant.curved)
     ref = reference_name(variant.curved)
-    own = [k for k in lagrange.kernels(variant) if k.name not in common]
+    have: dict[str, str] = {}
+    own = []
+    for k in lagrange.kernels(variant):
+        same = next((c for c in common.values() if k.interior == c.interior and
+                     k.end == c.end and k.start == c.start), None)
+        if same is not None:  # e.g. jac_q = elastic_tangent without flow
+            have[k.name] = f"ap_{ref}_{same.name}"
+        else:
+            own.append(k)
     lowered = [lower(variant, k) for k in own]
-    have = {k.name: f"ap_{variant.name}_{k.name}" for k in lowered}
-    have |= {k.name: f"ap_{ref}_{k.name}" for k in lagrange.kernels(variant) if k.name in common}
+    have |= {k.name: f"ap_{variant.name}_{k.name}" for k in lowered}
     parts = [banner, f'/* Element kernels, variant "{variant.name}": reference '
              f'{"curved" if variant.curved else "straight (g0 = 1, kappa0 = 0)"}, '
              f'{"with flow" if variant.flow else "no flow (u = 0)"}, '
