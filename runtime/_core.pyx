@@ -357,7 +357,7 @@ cdef class FirstOrder:
 
     cdef Assembly asm
     cdef Py_ssize_t[::1] free
-    cdef double[::1] qfull, qdfull, fel, load, base, work
+    cdef double[::1] qfull, qdfull, fel, load, base
     cdef double[:, ::1] mchol, cband, kband, mband
     cdef Py_ssize_t[::1] pos
     cdef public int nf, kb
@@ -379,7 +379,6 @@ cdef class FirstOrder:
         self.qfull = np.array(q_full0, dtype=float)
         self.qdfull = np.zeros(asm.n)
         self.fel = np.zeros(asm.n)
-        self.work = np.zeros(self.nf)
         self.mchol, self.cband, self.kband, self.mband = mass_chol, c_band, k_band, m_band
         pos = np.full(asm.n, -1, dtype=np.intp)
         pos[np.asarray(free)] = np.arange(self.nf)
@@ -391,25 +390,13 @@ cdef class FirstOrder:
         self.evaluations = 0
 
     cdef void rhs(self, double t, const double *y, double *dy) noexcept nogil:
+        """dy = [qd, a] with M a = -(F(q, t) + C qd) (eq. 5)."""
         cdef int i, nf = self.nf
-        cdef double wbdd
         for i in range(nf):
-            self.qfull[self.free[i]] = y[i]
             dy[i] = y[nf + i]
-        self.asm._vector(5, &self.qfull[0], &self.qdfull[0], &self.qdfull[0], t, &self.fel[0])
+        self.loads(t, y, &y[nf], &dy[nf])
         for i in range(nf):
-            self.work[i] = -self.fel[self.free[i]] - self.load[i]
-        if self.has_base:
-            wbdd = -self.d0 * self.omega * self.omega * sin(self.omega * t)
-            for i in range(nf):
-                self.work[i] -= self.base[i] * wbdd
-        for i in range(nf):  # work -= K q + C qd (band)
-            dy[nf + i] = 0.0
-        _band_matvec_add(&self.kband[0, 0], self.kb, nf, y, &dy[nf])
-        if self.has_c:
-            _band_matvec_add(&self.cband[0, 0], self.kb, nf, &y[nf], &dy[nf])
-        for i in range(nf):
-            dy[nf + i] = self.work[i] - dy[nf + i]
+            dy[nf + i] = -dy[nf + i]
         _band_cholesky_solve(&self.mchol[0, 0], self.kb, nf, &dy[nf])
         self.evaluations += 1
 
@@ -465,8 +452,9 @@ cdef class FirstOrder:
         done = s + 1 if nsteps > 0 else 0
         return (*rec.result(), y_np, done, bool(ok))
 
-    cdef void forces(self, double t, const double *q, double *F) noexcept nogil:
-        """F = K_u q + load + f_el(q) + b w_b_dd(t) on the free coordinates (all but M a, C v)."""
+    cdef void loads(self, double t, const double *q, const double *v, double *F) noexcept nogil:
+        """F = K_u q + load + f_el(q) + b w_b_dd(t) + C v on the free coordinates: every term
+        of the residual of eq. (5) but M a."""
         cdef int i, nf = self.nf
         cdef double wbdd
         for i in range(nf):
@@ -479,6 +467,8 @@ cdef class FirstOrder:
             for i in range(nf):
                 F[i] += self.base[i] * wbdd
         _band_matvec_add(&self.kband[0, 0], self.kb, nf, q, F)
+        if self.has_c:
+            _band_matvec_add(&self.cband[0, 0], self.kb, nf, v, F)
 
     cdef void tangent_band(self, const double *q, double cm, double cc, double ck,
                            double *J) noexcept nogil:
@@ -532,12 +522,7 @@ cdef class FirstOrder:
         cdef bint ok = True
         # initial acceleration: M a0 = -(C v0 + F(q0, t0))
         with nogil:
-            self.forces(t0, &y[0], &F[0])
-            for i in range(n):
-                G_old[i] = F[i]
-                a[i] = 0.0
-            if self.has_c:
-                _band_matvec_add(&self.cband[0, 0], self.kb, n, &y[n], &G_old[0])
+            self.loads(t0, &y[0], &y[n], &G_old[0])
             for i in range(n):
                 a[i] = -G_old[i]
             _band_cholesky_solve(&self.mchol[0, 0], self.kb, n, &a[0])
@@ -549,16 +534,10 @@ cdef class FirstOrder:
                     for i in range(n):
                         q[i] = y[i] + h * y[n + i] + h2 * ((0.5 - bet) * a[i] + bet * a_new[i])
                         v[i] = y[n + i] + h * ((1.0 - gam) * a[i] + gam * a_new[i])
-                    self.forces(t + h, &q[0], &F[0])
-                    # R = M a_new + (1 + alpha)(C v + F_{n+1}) - alpha G_n
+                    self.loads(t + h, &q[0], &v[0], &F[0])
+                    # R = M a_new + (1 + alpha)(C v + F)_{n+1} - alpha (C v + F)_n
                     for i in range(n):
                         R[i] = (1.0 + alpha) * F[i] - alpha * G_old[i]
-                    for i in range(n):
-                        F[i] = 0.0
-                    if self.has_c:
-                        _band_matvec_add(&self.cband[0, 0], self.kb, n, &v[0], &F[0])
-                    for i in range(n):
-                        R[i] += (1.0 + alpha) * F[i]
                     _band_matvec_add(&self.mband[0, 0], self.kb, n, &a_new[0], &R[0])
                     self.tangent_band(&q[0], 1.0, (1.0 + alpha) * gam * h,
                                       (1.0 + alpha) * bet * h2, &Jb[0])
@@ -582,9 +561,7 @@ cdef class FirstOrder:
                 for i in range(n):
                     q[i] = y[i] + h * y[n + i] + h2 * ((0.5 - bet) * a[i] + bet * a_new[i])
                     v[i] = y[n + i] + h * ((1.0 - gam) * a[i] + gam * a_new[i])
-                self.forces(t + h, &q[0], &G_old[0])
-                if self.has_c:
-                    _band_matvec_add(&self.cband[0, 0], self.kb, n, &v[0], &G_old[0])
+                self.loads(t + h, &q[0], &v[0], &G_old[0])
                 for i in range(n):
                     y[i] = q[i]
                     y[n + i] = v[i]

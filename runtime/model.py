@@ -159,7 +159,7 @@ class Model:
         return K[np.ix_(self._free, self._free)]
 
     def static_du(self, q_free: np.ndarray) -> np.ndarray:
-        """d(static residual)/du at fixed q: 2 K_u q / u (K_u is quadratic in u)."""
+        """d(static residual)/du at fixed q, from the generated jac_u kernel (free coordinates)."""
         if not self.flow:
             raise ValueError("d/du needs flow kernels")
         q = self.full(q_free)
