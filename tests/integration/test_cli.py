@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from cases import COARSE_L_GEOMETRY
 
 SCRIPT = Path(sys.executable).with_name("ancfpipe")
 
@@ -18,14 +19,7 @@ SCENE = """
 title = "CLI test pipe"
 description = "coarse paper L-pipe"
 
-[geometry]
-heading = -90.0
-segments = [
-  { kind = "straight", length = 0.3333333333333333, elements = 2 },
-  { kind = "arc", radius = 0.21220659078919377, angle = 90.0, elements = 2 },
-  { kind = "straight", length = 0.3333333333333333, elements = 2 },
-]
-
+""" + COARSE_L_GEOMETRY + """
 [supports]
 start = "clamped"
 end = "free"

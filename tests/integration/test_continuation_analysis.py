@@ -12,16 +12,10 @@ import ancfpipe
 from ancfpipe import eigen
 from ancfpipe.errors import InputError
 from ancfpipe.scene import parse_scene
+from cases import COARSE_L_GEOMETRY
 
 SCENE = """
-[geometry]
-heading = -90.0
-segments = [
-  { kind = "straight", length = 0.3333333333333333, elements = 2 },
-  { kind = "arc", radius = 0.21220659078919377, angle = 90.0, elements = 2 },
-  { kind = "straight", length = 0.3333333333333333, elements = 2 },
-]
-[parameters]
+""" + COARSE_L_GEOMETRY + """[parameters]
 beta = 0.5
 Pi0 = 1e4
 [analysis.continuation]

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import pytest
 from ancfpipe import atomic
+from cases import COARSE_L_GEOMETRY
 
 TIMEOUT = 300  # s, for any one command (each takes a few seconds)
 
@@ -27,14 +28,7 @@ TIMEOUT = 300  # s, for any one command (each takes a few seconds)
 PIPE = """
 title = "output folder test"
 
-[geometry]
-heading = -90.0
-segments = [
-  { kind = "straight", length = 0.3333333333333333, elements = 2 },
-  { kind = "arc", radius = 0.21220659078919377, angle = 90.0, elements = 2 },
-  { kind = "straight", length = 0.3333333333333333, elements = 2 },
-]
-
+""" + COARSE_L_GEOMETRY + """
 [parameters]
 beta = 0.5
 Pi0 = 1e4

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from cases import COARSE_L_GEOMETRY
 
 # A coarse L-pipe (2 + 2 + 2 elements), forced, three values of omega per worker (one chunk
 # each), each point about a second: killed after the first point, two per chunk remain.
@@ -19,14 +20,7 @@ VALUES = 3 * max(2, os.cpu_count() or 1)
 SCENE = """
 title = "resume test"
 
-[geometry]
-heading = -90.0
-segments = [
-  { kind = "straight", length = 0.3333333333333333, elements = 2 },
-  { kind = "arc", radius = 0.21220659078919377, angle = 90.0, elements = 2 },
-  { kind = "straight", length = 0.3333333333333333, elements = 2 },
-]
-
+""" + COARSE_L_GEOMETRY + """
 [parameters]
 beta = 0.5
 Pi0 = 1e4
