@@ -199,9 +199,11 @@ def _supports(top: _Table, pipe: Pipe) -> tuple[tuple[Support, ...], DofMap]:
         if node in owner and owner[node][1] != kind:
             raise s.error("node", f"node {node} already has the {owner[node][1]!r} support of "
                           f"{owner[node][0]}", "give one support per node")
-        owner.setdefault(node, (path, kind))
+        owner.setdefault(node, (f"{path}.type", kind))
         supports.append(Support(node, kind))
     try:
+        for sup in supports:  # a support that cannot be placed there, named by its key
+            sup.fixed_at(pipe, owner[sup.node][0])
         dofmap = build_dofmap(pipe, supports)
     except InputError as err:
         raise err.with_source(top.source) from None

@@ -14,9 +14,13 @@ import numpy as np
 from .errors import InputError
 from .geometry import Pipe, _readonly
 
-#: Local coordinates (0: x, 1: y, 2: tx, 3: ty) fixed by each support kind.
+#: Local coordinates (0: x, 1: y, 2: tx, 3: ty) fixed by each support kind. "clamped" (the
+#: paper's) holds the whole slope vector, so the stretch |r'| stays 1 at the clamp;
+#: "clamped-free-stretch" holds the slope's direction only (None: the coordinate across the
+#: reference tangent, chosen per node by ``fixed_at``), docs/model.md row 22.
 SUPPORT_KINDS = MappingProxyType({
     "clamped": (0, 1, 2, 3),
+    "clamped-free-stretch": None,
     "pinned": (0, 1),
     "sliding-x": (1,),
     "sliding-y": (0,),
@@ -40,7 +44,8 @@ class Support:
 
     Attributes:
         node: Node index (0 is the start of the pipe).
-        kind: One of ``clamped``, ``pinned``, ``sliding-x``, ``sliding-y``, ``free``.
+        kind: One of ``clamped``, ``clamped-free-stretch``, ``pinned``, ``sliding-x``,
+            ``sliding-y``, ``free``.
     """
 
     node: int
@@ -54,10 +59,27 @@ class Support:
         object.__setattr__(self, "node", int(node))
         check_kind(self.kind)
 
-    @property
-    def local_fixed(self) -> tuple[int, ...]:
-        """Local coordinates of the node that the support fixes (0: x, 1: y, 2: tx, 3: ty)."""
-        return SUPPORT_KINDS[self.kind]
+    def fixed_at(self, pipe: Pipe, field: str = "supports") -> tuple[int, ...]:
+        """Local coordinates of the node that the support fixes (0: x, 1: y, 2: tx, 3: ty).
+
+        A free-stretch clamp fixes the position and the slope component across the reference
+        tangent (ty for a tangent along +-X, tx along +-Y), so the slope keeps its direction and
+        its length (the stretch) is free; other tangent directions would need a rotated
+        coordinate and are refused.
+        """
+        local = SUPPORT_KINDS[self.kind]
+        if local is not None:
+            return local
+        tx, ty = pipe.reference_coordinates()[4 * self.node + 2:4 * self.node + 4]
+        if abs(ty) <= 1e-12 * abs(tx):
+            return (0, 1, 3)
+        if abs(tx) <= 1e-12 * abs(ty):
+            return (0, 1, 2)
+        angle = np.degrees(np.arctan2(ty, tx))
+        raise InputError(field, f"a {self.kind} support needs the pipe's tangent along X or Y "
+                         f"at node {self.node}; it points at {angle:.6g} degrees",
+                         "turn geometry.heading (or the segments) so the tangent there is a "
+                         "multiple of 90 degrees, or use \"clamped\"")
 
 
 @dataclass(frozen=True, eq=False)
@@ -214,8 +236,10 @@ def build_dofmap(pipe: Pipe, supports: Sequence[Support]) -> DofMap:
                              f"node {sup.node} already has a {other!r} support (supports[{j}])",
                              "give one support per node (use clamped to fix everything)")
         kinds.setdefault(sup.node, (i, sup.kind))
-    fixed = np.array(sorted(4 * node + k for node, (_, kind) in kinds.items()
-                            for k in SUPPORT_KINDS[kind]), dtype=np.intp)
+    fixed = np.array(sorted(4 * sup.node + k for sup in
+                            (Support(node, kind) for node, (_, kind) in kinds.items())
+                            for k in sup.fixed_at(pipe, f"supports[{kinds[sup.node][0]}].kind")),
+                     dtype=np.intp)
     _check_held(pipe, fixed)
     free = np.setdiff1d(np.arange(pipe.n_coords), fixed)
     return DofMap(pipe.n_coords, free, fixed, pipe.reference_coordinates()[fixed])

@@ -104,7 +104,7 @@ def test_unheld_pipes(supports, free):
 def test_support_errors():
     pipe = straight_pipe(1.0, 4)
     with pytest.raises(InputError, match=r"^kind: unknown support kind 'clamp' \(did you mean "
-                       r"'clamped'\?\); expected one of: clamped, pinned, sliding-x"):
+                       r"'clamped'\?\); expected one of: clamped, clamped-free-stretch, pinned, "):
         Support(0, "clamp")
     with pytest.raises(InputError, match=r"^node:"):
         Support(-1, "pinned")
@@ -115,3 +115,42 @@ def test_support_errors():
         build_dofmap(pipe, [Support(0, "clamped"), Support(0, "pinned")])
     dm = build_dofmap(pipe, [Support(0, "clamped"), Support(0, "clamped")])
     assert dm.n_fixed == 4
+
+
+def test_free_stretch_clamp_fixes_the_slope_across_the_tangent_only():
+    """Tangent along -Y (heading -90): x, y, tx fixed and ty (the stretch) free; along +X:
+    ty fixed; a tangent at 45 degrees is refused naming the support."""
+    down = build_dofmap(straight_pipe(1.0, 2), [Support(0, "clamped-free-stretch")])
+    assert list(down.fixed) == [0, 1, 2] and list(down.fixed_values) == [0.0, 0.0, 0.0]
+    across = build_dofmap(straight_pipe(1.0, 2, heading=0.0), [Support(0, "clamped-free-stretch")])
+    assert list(across.fixed) == [0, 1, 3]
+    with pytest.raises(InputError) as err:
+        build_dofmap(straight_pipe(1.0, 2, heading=45.0), [Support(0, "clamped-free-stretch")])
+    assert err.value.field == "supports[0].kind" and "45 degrees" in str(err.value)
+
+
+def _arc_frequencies(kind: str, elements: int) -> np.ndarray:
+    """The four lowest |w| of a quarter-arc cantilever (R = 2 / pi, L = 1) at u = 0, Pi0 = 100."""
+    from ancfpipe import eigen
+    from ancfpipe.geometry import Arc, build_pipe
+    from ancfpipe.model import Model, Parameters
+
+    pipe = build_pipe((0.0, 0.0), -90.0, [Arc(2 / math.pi, 90.0, elements)])
+    m = Model(pipe, (Support(0, kind),), Parameters(beta=0.5, Pi0=1e2), flow=True)
+    return np.sort(eigen.spectrum(m, m.q0[m.free]).w.real)[:4]
+
+
+def test_clamp_that_holds_the_stretch_converges_at_first_order_only():
+    """An axially soft arc (Pi0 = 100), whose modes 2-4 stretch: holding |r'| = 1 at the clamp
+    (the paper's) is a boundary layer one element long, so successive differences of mode 2
+    halve per refinement (first order: measured ratios 3.3, 2.2, 2.0, 2.0 for 2..64 elements);
+    the free-stretch clamp gives ratios of about 16 (fourth order). Both reach the same limit:
+    clamped 32/64 elements extrapolated at order 1 equals free-stretch at 32 to 1e-4
+    (measured 14.39443 and 14.39442)."""
+    held = [_arc_frequencies("clamped", n)[1] for n in (8, 16, 32, 64)]
+    free = [_arc_frequencies("clamped-free-stretch", n)[1] for n in (4, 8, 16, 32)]
+    ratio_held = (held[1] - held[0]) / (held[2] - held[1]), (held[2] - held[1]) / (held[3] - held[2])
+    ratio_free = (free[1] - free[0]) / (free[2] - free[1]), (free[2] - free[1]) / (free[3] - free[2])
+    assert all(1.7 < r < 2.5 for r in ratio_held), ratio_held
+    assert all(r > 12.0 for r in ratio_free), ratio_free
+    assert abs((2 * held[3] - held[2]) - free[3]) < 1e-4
