@@ -72,8 +72,8 @@ def newton_tol(n_el: int, Pi0: float = 1e4) -> float:
 
 
 def l_model(per: int, Pi0: float = 1e4, beta: float = 0.5, d0: float = 0.0,
-            omega: float = 0.0) -> Model:
-    return Model(paper_l_pipe(per), (Support(0, "clamped"),),
+            omega: float = 0.0, clamp: str = "clamped") -> Model:
+    return Model(paper_l_pipe(per), (Support(0, clamp),),
                  Parameters(beta=beta, Pi0=Pi0, d0=d0, omega=omega), flow=True, base=d0 != 0.0)
 
 
@@ -138,7 +138,8 @@ class Figures:
         return f"accuracy/{name}"
 
 
-STYLE = {"RK4": ("o", "#1f77b4"), "HHT": ("s", "#d62728"), "DOP853": ("^", "#2ca02c"),
+STYLE = {"RK4": ("o", "#1f77b4"), "HHT": ("s", "#d62728"), "genalpha": ("P", "#ff7f0e"),
+         "DOP853": ("^", "#2ca02c"),
          "Radau": ("v", "#9467bd"), "BDF": ("D", "#8c564b")}
 
 
@@ -264,9 +265,8 @@ The paper's L-pipe (beta = 0.5, Pi0 = 1e4, clamped-free) on n = {', '.join(str(3
 elements (n/3 per segment). Quantities: u_cr (eigen.stability from u = 0 to 9, u_step 0.25,
 bisection to 1e-7), the static tip (X, Y) at u = 3 and u = 8 (statics.continuation), the four
 lowest complex frequencies w at u = 0 and u = 5 (eigen.spectrum; at u = 5 the first two are the
-overdamped first mode's imaginary pair). The Newton tolerance is {newton_tol(12):.0e} scaled by
-(n/12)^3 above 12 elements (the absolute criterion of statics.newton is below round-off on fine
-meshes today; see section 4).
+overdamped first mode's imaginary pair). The Newton tolerance is the project's default,
+{newton_tol(12):.0e} relative to the force scale (statics.newton).
 
 **Reference**: Richardson extrapolation from {3 * a} and {3 * b} elements with the order observed
 on {3 * c}/{3 * a}/{3 * b}; its own uncertainty is taken as its distance from the {3 * b}-element value.
@@ -287,6 +287,98 @@ Observed order log2(e(n)/e(2n)) from nested triplets of meshes:
     return {"data": data, "ref": ref, "ref_unc": ref_unc, "series": series, "rows": rows,
             "ref_order_raw": raw, "ref_meshes": f"{3 * c}/{3 * a}/{3 * b} elements",
             "orders": {name: orders for name, _, _, orders in rows}}
+
+
+CLAMP_PER = (2, 4, 8, 16, 32)  # 6 .. 96 elements
+
+
+def clamp_section(rep: "Report", quick: bool) -> dict:
+    """The two clamps (docs/model.md row 22) on the L-pipe at Pi0 = 1e4 and 1e2: successive
+    differences |Q(n) - Q(2n)| of the four lowest |w| at u = 0 (relative, max) and the static
+    tip at u = 3 (absolute), and the order log2 of their ratios; no reference needed."""
+    pers = CLAMP_PER[:4] if quick else CLAMP_PER
+    out, rows = {}, []
+    for Pi0 in (1e4, 1e2):
+        for clamp in ("clamped", "clamped-free-stretch"):
+            w, tips, walls = [], [], []
+            for per in pers:
+                log(f"clamps: Pi0 = {Pi0:g}, {clamp}, {3 * per} elements")
+                m = l_model(per, Pi0=Pi0, clamp=clamp)
+                t0 = time.perf_counter()
+                w.append(np.sort(np.abs(eigen.spectrum(m, m.q0[m.free]).w))[:4])
+                tips.append(np.asarray(m.tip(statics.continuation(m, [3.0]).q[0])))
+                walls.append(time.perf_counter() - t0)
+            dw = [float(np.max(np.abs(a - b) / np.abs(b))) for a, b in zip(w, w[1:])]
+            dt = [float(np.max(np.abs(a - b))) for a, b in zip(tips, tips[1:])]
+            out[(Pi0, clamp)] = {"w": w, "tip": tips, "dw": dw, "dtip": dt, "wall": walls}
+            for name, d in (("|w| u=0 (rel)", dw), ("tip u=3 (abs)", dt)):
+                orders = [math.log2(a / b) if a > 0 and b > 0 else math.nan
+                          for a, b in zip(d, d[1:])]
+                rows.append([f"Pi0 = {Pi0:g}, {clamp}", name]
+                            + [fmt(x, 2) for x in d] + [" / ".join(f"{o:.2g}" for o in orders)])
+    # the continuum limit both ways: the held clamp's two finest extrapolated at order 1, the
+    # free one's finest (fourth order: its own error is below the next difference)
+    lim = {}
+    for Pi0 in (1e4, 1e2):
+        held, free = out[(Pi0, "clamped")], out[(Pi0, "clamped-free-stretch")]
+        ext = 2 * held["w"][-1] - held["w"][-2]
+        lim[Pi0] = float(np.max(np.abs(ext - free["w"][-1]) / np.abs(free["w"][-1])))
+    # a jump of the reference curvature at a node: two arcs, the same radius or not
+    from ancfpipe.geometry import Arc, build_pipe
+
+    jumps = []
+    for name, segs in (("arc R + arc R", lambda k: [Arc(1 / math.pi, 90.0, k),
+                                                     Arc(1 / math.pi, 90.0, k)]),
+                       ("arc R + arc 2R", lambda k: [Arc(1 / math.pi, 90.0, k),
+                                                      Arc(2 / math.pi, 45.0, k)]),
+                       ("arc R + arc -R (S bend)", lambda k: [Arc(1 / math.pi, 90.0, k),
+                                                               Arc(1 / math.pi, -90.0, k)])):
+        w = []
+        for per in pers:
+            log(f"clamps: {name}, {2 * per} elements")
+            m = Model(build_pipe((0.0, 0.0), -90.0, segs(per)),
+                      (Support(0, "clamped-free-stretch"),), Parameters(beta=0.5, Pi0=1e2),
+                      flow=True)
+            w.append(np.sort(np.abs(eigen.spectrum(m, m.q0[m.free]).w))[:4])
+        d = [float(np.max(np.abs(a - b) / np.abs(b))) for a, b in zip(w, w[1:])]
+        orders = [math.log2(a / b) if a > 0 and b > 0 else math.nan for a, b in zip(d, d[1:])]
+        jumps.append([name] + [fmt(x, 2) for x in d] + [" / ".join(f"{o:.2g}" for o in orders)])
+    head = ["case", "quantity"] + [f"{3 * a}-{3 * b}" for a, b in zip(pers, pers[1:])] + [
+        "order of successive ratios"]
+    jhead = ["pipe (L = 1, Pi0 = 1e2, clamped-free-stretch)"] + [
+        f"{2 * a}-{2 * b}" for a, b in zip(pers, pers[1:])] + ["order of successive ratios"]
+    rep.add(f"""
+### Why the order falls on fine meshes: the stretch is held continuous where it jumps
+
+The bending energy of (A.8) uses the curvature per *current* arc length, kappa = theta' / f
+(f the stretch, theta' the turning per reference length), so the axial force conjugate to f,
+Pi0 eps f - (kappa - kappa0) kappa / f, contains the bending moment times kappa. Where the
+reference curvature kappa0 jumps (a straight-arc junction) or where the stretch is prescribed
+(the paper's clamp, which fixes the whole slope r' and so f = 1), the exact solution's stretch
+jumps by about M dkappa / Pi0, while the C1 elements share r' at the node and keep f
+continuous: a boundary layer one element long, and a first-order error whose constant goes as
+1 / Pi0. A physical clamp holds the position and the direction only (`clamped-free-stretch`,
+docs/model.md row 22). Successive differences |Q(n) - Q(2n)| on the L-pipe
+({', '.join(str(3 * p) for p in pers)} elements; no reference needed) and the order log2 of
+consecutive ratios:
+
+{table(head, rows)}
+
+The junctions alone, on two arcs (the clamp's stretch free):
+
+{table(jhead, jumps)}
+
+With the stretch held at the clamp the differences end up halving per refinement, the sooner
+the softer the pipe axially (Pi0 = 1e2); freeing it restores fourth order on a single arc and
+on two arcs of one radius, but not across a jump of kappa0, which the L-pipe has twice. The
+two clamps have the same continuum limit: the held clamp's two finest meshes extrapolated at
+order 1 and the free clamp's finest differ by {fmt(lim[1e4], 2)} (Pi0 = 1e4) and
+{fmt(lim[1e2], 2)} (Pi0 = 1e2), relative, in the four lowest |w| at u = 0. At the paper's
+Pi0 = 1e4 the first-order term is small (it shows from about 48 elements on); it is why the
+observed order above falls below 4 on the finest meshes, and why a Richardson estimate there
+should use the measured order, not 4.
+""")
+    return {"data": out, "limit_gap": lim}
 
 
 def _val(v, ref, name):
@@ -475,6 +567,7 @@ class Run:
     quantities: dict = field(default_factory=dict)
     errors: dict = field(default_factory=dict)
     horizon: float | None = None
+    estimate: dict = field(default_factory=dict)  # the integrator's own error estimate, if any
 
 
 def _tip_slots(model: Model) -> np.ndarray:
@@ -518,6 +611,28 @@ def run_hht(case: Case, dt: float, alpha: float) -> Run:
         return _failed(name, dt, f"{why} at t = {done * dt:.4g}", wall, done * dt)
     return Run(name, dt, tw, W[:, :2], W[:, 2:], wall, done, its / max(done, 1), "ok",
                done * dt)
+
+
+def run_genalpha(case: Case, tolerance: float) -> Run:
+    """integrators.integrate with a tolerance (generalized-alpha, rho_inf 0.9, adaptive steps,
+    its own Richardson estimate): the tip sampled every grid / dense, strobe times exact. The
+    wall time is the whole call, estimate runs included; ``estimate`` keeps what the
+    integrator reported of its own error."""
+    from ancfpipe import integrators
+
+    t0 = time.perf_counter()
+    try:
+        r = integrators.integrate(case.model, case.y0, case.t_end, tolerance=tolerance,
+                                  record_from=0.0, every=case.grid / case.dense,
+                                  strobe_period=case.period)
+    except (ComputationError, InputError) as err:
+        return _failed("genalpha", tolerance, str(err), time.perf_counter() - t0)
+    wall = time.perf_counter() - t0
+    steps = int(r.work.get("steps", r.steps))
+    run = Run("genalpha", tolerance, r.t, r.tip, r.tip_rate, wall, steps,
+              r.work.get("newton", r.newton) / max(steps, 1), "ok", r.t_final)
+    run.estimate = {k: v for k, v in r.error.items() if not isinstance(v, str)}
+    return run
 
 
 class _TimeLimit(Exception):
@@ -655,6 +770,8 @@ def integrators(limit: dict[str, float] = SCIPY_LIMIT) -> list[Integrator]:
         table_.append(Integrator(f"HHT a={alpha:g}", "HHT", "dt", _hht_steps,
                                  lambda c, dt, a=alpha: run_hht(c, dt, a)))
     table_ += [
+        Integrator("genalpha", "genalpha", "tolerance", _tols(1e-2, 1e-3, 1e-4, 1e-5),
+                   run_genalpha),
         Integrator("DOP853", "DOP853", "rtol", _tols(1e-6, 1e-9),
                    lambda c, r: run_scipy(c, r, "DOP853", limit["DOP853"])),
         Integrator("Radau", "Radau", "rtol", _tols(1e-3, 1e-5, 1e-7),
@@ -902,9 +1019,50 @@ RK4 stability limit at the start: {fmt(case.limit, 3)}; reference RK4 dt = {fmt(
 / 15 (RK4, half the step): {own}; errors at or below it are not resolved.
 
 {table(head, rows)}
-{note}
+{note}{tolerance_text(case, res)}
 ![work-precision {key}]({png})
 """)
+
+
+def tolerance_met(case: Case, res: dict, run: Run) -> dict[str, float]:
+    """A genalpha run's true errors in the integrator's own measure: relative to the
+    reference's value for ranges and frequencies, relative to the tip-X range for positions
+    (integrators.integrate's definition of ``tolerance``)."""
+    ref_q = res["ref_q"]
+    span = None
+    if "tip-X range" in ref_q:
+        span = float(ref_q["tip-X range"])
+    elif "amplitude" in ref_q:
+        span = 2.0 * float(ref_q["amplitude"])
+    out = {}
+    for n, e in run.errors.items():
+        out[n] = e if n in case.relative else (e / span if span else math.nan)
+    return out
+
+
+def tolerance_text(case: Case, res: dict) -> str:
+    """Does the adaptive integrator meet the tolerance it was given (issue 8), and is its own
+    estimate honest? Periodic cases only (a chaotic run's pointwise error is not a tolerance)."""
+    runs = [r for r in res["runs"] if r.integrator == "genalpha"]
+    if case.key == "chaotic" or not runs:
+        return ""
+    rows = []
+    for r in runs:
+        if r.status != "ok":
+            rows.append([fmt(r.setting), r.status, "", "", ""])
+            continue
+        true = tolerance_met(case, res, r)
+        worst = max(true.values())
+        est = r.estimate.get("max", math.nan)
+        rows.append([fmt(r.setting), fmt(est, 2),
+                     ", ".join(f"{n} {fmt(v, 2)}" for n, v in true.items()),
+                     "yes" if worst <= r.setting else "**no**",
+                     fmt(est / worst, 2) if worst > 0 else "-"])
+    return ("\nThe adaptive generalized-alpha runs against their tolerance (true errors "
+            "relative, positions relative to the tip-X range, as `numerics.tolerance` is "
+            "defined; the estimate is the integrator's own, integrators.integrate):\n\n"
+            + table(["tolerance", "its estimate (max)", "true error", "met",
+                     "estimate / true (max)"], rows) + "\n")
 
 
 def _show(v) -> str:
@@ -1349,7 +1507,7 @@ def cheapest(runs: list, measure: str, target: float, family: str | None = None)
 def _describe(r, family: str = "") -> str:
     if r is None:
         return f"none of the {family + ' ' if family else ''}runs"
-    unit = "dt" if _family(r.integrator) in ("RK4", "HHT") else "rtol"
+    unit = {"RK4": "dt", "HHT": "dt", "genalpha": "tolerance"}.get(_family(r.integrator), "rtol")
     return f"{r.integrator} at {unit} = {fmt(r.setting)} ({fmt(r.wall, 2)} s)"
 
 
@@ -1381,10 +1539,20 @@ def reading(rep: "Report", wp: dict, stiff: dict, spatial: dict, checks: list) -
     if "limit_cycle" in wp:
         runs = wp["limit_cycle"]["runs"]
         any3 = cheapest(runs, "tip-X range", 1e-3)
-        judge("For engineering accuracy (1e-3) of a limit cycle's amplitude HHT is the cheapest "
-              "choice, its step being set by accuracy, not by the axial modes: the cheapest run "
-              f"meeting 1e-3 is {_describe(any3)}.",
-              any3 is not None and _family(any3.integrator) == "HHT")
+        judge("For engineering accuracy (1e-3) of a limit cycle's amplitude an implicit "
+              "integrator (HHT or the adaptive generalized-alpha) is the cheapest choice, its "
+              "step being set by accuracy, not by the axial modes: the cheapest run meeting 1e-3 "
+              f"is {_describe(any3)}.",
+              any3 is not None and _family(any3.integrator) in ("HHT", "genalpha"))
+    for key in ("limit_cycle", "forced"):
+        g = [r for r in wp.get(key, {}).get("runs", []) if r.integrator == "genalpha"
+             and r.status == "ok" and r.setting == 1e-3]
+        if g:
+            true = tolerance_met(wp[key]["case"], wp[key], g[0])
+            judge(f"numerics.tolerance = 1e-3 is met on the {key.replace('_', ' ')} case: true "
+                  "errors " + ", ".join(f"{n} {fmt(v, 2)}" for n, v in true.items())
+                  + f" ({fmt(g[0].wall, 2)} s with its estimate run, {g[0].steps} steps).",
+                  max(true.values()) <= 1e-3)
         r = rk4_at("limit_cycle")
         if r is not None:
             judge("RK4 at (about 0.8 of) its stability limit is far more accurate than a summary "
@@ -1504,7 +1672,9 @@ def reading(rep: "Report", wp: dict, stiff: dict, spatial: dict, checks: list) -
         + ", ".join(f"{k} {fmt(v, 2)}" for k, v in at12.items())
         + f"; all are below 1e-4 from {need if need else 'more than 48'} elements on. "
         "accuracy.static_estimate, modes_estimate and critical_velocity_estimate give the error "
-        "of a mesh at the cost of the same computation on twice the elements.",
+        "of a mesh at the cost of the same computation on twice the elements. On an axially "
+        "soft pipe (small Pi0) use `clamped-free-stretch` where the clamp's tangent lies along "
+        "X or Y: the paper's clamp converges at first order there (section 1).",
     ]
     rep.add(f"""
 ## 6. Reading: which integrator, which step, which mesh
@@ -1585,6 +1755,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return out
 
     spatial = section("spatial convergence", spatial_section, rep, figs, args.quick)
+    spatial["clamps"] = section("clamps", clamp_section, rep, args.quick)
     sp_est = section("spatial estimators", spatial_estimators, spatial, args.quick)
     wp = section("work-precision", work_precision, args.quick)
     tm_est = section("temporal estimators", temporal_estimators, wp, args.quick)
