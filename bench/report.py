@@ -1169,7 +1169,7 @@ def stiff_section(quick: bool) -> dict:
             n_el = 3 * per
             label = f"{n_el} el, Pi0 = {Pi0:.0e}"
             log(f"stiff: {label}")
-            # what the defaults do: statics with newton_tol = 1e-10 (absolute)
+            # what the defaults do: statics with the default (relative) Newton tolerance
             m = l_model(per, Pi0=Pi0)
             try:
                 statics.continuation(m, [5.0])
@@ -1313,13 +1313,15 @@ def stiff_text(rep: "Report", figs: Figures, stiff: dict) -> None:
     over = [f"{nm} ({r['label']})" for r in costs for nm in names
             if r[nm][4] and "time limit" in r[nm][4]]
     hht_its = [r["HHT a=-0.05"][3] for r in costs if r["HHT a=-0.05"][3] is not None]
+    statics_ok = all(v == "never" for v in fails_at.values())
     breaks_text = (
         "What breaks first as Pi0 grows: "
-        + "the statics with the default absolute Newton tolerance ("
+        + ("not the statics (the default Newton tolerance is relative to the force scale, "
+           "so the residual's round-off, which grows with Pi0 and the mesh, stays below it: "
+           if statics_ok else "the statics with the default Newton tolerance (")
         + "; ".join(f"{n} el: fails {v}" for n, v in fails_at.items())
-        + "; the residual's round-off grows with Pi0 and the mesh, and the guard is a "
-        "tolerance relative to the force scale, which issue 7 adds to statics.newton)"
-        + "; then the explicit integrators' cost, which grows as sqrt(Pi0) (RK4 wall time from "
+        + ")"
+        + "; but the explicit integrators' cost, which grows as sqrt(Pi0) (RK4 wall time from "
         f"the smallest to the largest Pi0: {', '.join(growth)}; the guards are the refusal of "
         "an RK4 step above the limit and, issue 7, a cost estimate before the run)"
         + (f"; SciPy runs stopped by the time limit: {', '.join(over)}" if over else "")
@@ -1355,7 +1357,7 @@ should be 4x the reference's difference, far below the target).
 
 {table(["case"] + names + ["check"], cost_rows)}
 
-**Statics with the default Newton tolerance** (1e-10, absolute) continued to u = 5:
+**Statics with the default Newton tolerance** ({D.NEWTON_TOL:g}, relative to the force scale) continued to u = 5:
 
 {table(["elements", "Pi0", "statics.continuation"], brk)}
 
