@@ -224,25 +224,77 @@ def critical_velocity_estimate(model: Model, u_max: float, u_min: float = 0.0,
     is not found there). No error (None) when either mesh is stable up to u_max; the bisection
     tolerance is added to the estimate.
     """
+    return critical_estimates(model, u_max, u_min, u_step, tol, newton_tol, order, factor,
+                              window)["u_cr"]
+
+
+def critical_estimates(model: Model, u_max: float, u_min: float = 0.0, u_step: float = 0.25,
+                       tol: float = 1e-6, newton_tol: float = 1e-10,
+                       order: float = SPATIAL_ORDER, factor: int = 2, window: float = 1.0,
+                       coarse=None) -> dict[str, Estimate]:
+    """``u_cr`` and ``omega_cr`` (Re w of the critical mode, per tau) of eigen.stability with
+    their discretisation errors, as critical_velocity_estimate; ``coarse``: the caller's
+    eigen.stability result on ``model`` if already computed (it is then not repeated).
+
+    The error of omega_cr is Richardson's on the two meshes' omega_cr, each found at its own
+    u_cr; the bisection's share (|d omega/du| tol) is below it for tol <= 1e-4.
+    """
     t0 = time.perf_counter()
-    coarse = stability(model, u_max, u_min, u_step, tol, newton_tol=newton_tol).u_cr
+    if coarse is None:
+        coarse = stability(model, u_max, u_min, u_step, tol, newton_tol=newton_tol)
     fine_model = refined(model, factor)
     ftol = _fine_tol(newton_tol, factor)
     fine = None
-    if coarse is not None:
-        lo, hi = max(u_min, coarse - window), min(u_max, coarse + window)
+    if coarse.u_cr is not None:
+        lo, hi = max(u_min, coarse.u_cr - window), min(u_max, coarse.u_cr + window)
         st = stability(fine_model, hi, lo, u_step, tol, newton_tol=ftol)
         if st.u_cr is not None and st.u_cr > lo + tol:
-            fine = st.u_cr
+            fine = st
     if fine is None:
-        fine = stability(fine_model, u_max, u_min, u_step, tol, newton_tol=ftol).u_cr
+        fine = stability(fine_model, u_max, u_min, u_step, tol, newton_tol=ftol)
     method = _mesh_method("u_cr", model, factor, order)
-    if coarse is None or fine is None:
-        return Estimate(coarse, None, method + f"; no estimate: a mesh is stable up to {u_max:g}",
-                        time.perf_counter() - t0, None, order)
-    ext, err, _ = richardson(coarse, fine, order, factor)
-    return Estimate(coarse, float(err) + tol, method + f" (+ bisection tolerance {tol:g})",
-                    time.perf_counter() - t0, float(ext), order)
+    wall = time.perf_counter() - t0
+    if coarse.u_cr is None or fine.u_cr is None:
+        why = f"; no estimate: a mesh is stable up to {u_max:g}"
+        return {"u_cr": Estimate(coarse.u_cr, None, method + why, wall, None, order),
+                "omega_cr": Estimate(coarse.omega_cr, None, method + why, wall, None, order)}
+    ext, err, _ = richardson(coarse.u_cr, fine.u_cr, order, factor)
+    out = {"u_cr": Estimate(coarse.u_cr, float(err) + tol,
+                            method + f" (+ bisection tolerance {tol:g})", wall, float(ext),
+                            order)}
+    if coarse.kind == fine.kind == "flutter":
+        ext, err, _ = richardson(coarse.omega_cr, fine.omega_cr, order, factor)
+        out["omega_cr"] = Estimate(coarse.omega_cr, float(err),
+                                   _mesh_method("omega_cr", model, factor, order), wall,
+                                   float(ext), order)
+    else:
+        out["omega_cr"] = Estimate(coarse.omega_cr, None, "no estimate: the meshes do not "
+                                   "both lose stability by flutter", wall, None, order)
+    return out
+
+
+def newton_tip_error(model: Model, us: Sequence[float], q: np.ndarray) -> np.ndarray:
+    """The tip position's error (n_u, 2) [X, Y] due to the Newton residual of each equilibrium
+    q[i] (full coordinates) at us[i]: |dq| at the tip with dq = K^-1 r, K the tangent of eq. (9)
+    and r the residual of eq. (7) (one solve per state; zero where the tip is held). The
+    model is left at its u."""
+    from .statics import solve_tangent
+
+    pos = -np.ones(model.pipe.n_coords, dtype=int)
+    pos[model.free] = np.arange(model.n_free)
+    i = 4 * model.pipe.tip_node
+    slots = pos[i:i + 2]
+    out = np.zeros((len(us), 2))
+    saved = model.params.u
+    try:
+        for k, (u, qk) in enumerate(zip(us, np.atleast_2d(q))):
+            model.set(u=float(u))
+            qf = qk[model.free]
+            dq = solve_tangent(model.static_tangent(qf), model.static_residual(qf))
+            out[k] = [abs(dq[s]) if s >= 0 else 0.0 for s in slots]
+    finally:
+        model.set(u=saved)
+    return out
 
 
 # --------------------------------------------------------------------------- responses
@@ -280,14 +332,14 @@ def response_quantities(t: np.ndarray, tip: np.ndarray, rate: np.ndarray,
                         probes: Sequence[float] = ()) -> dict[str, np.ndarray]:
     """What a response summary reports, over the samples with window[0] <= t <= window[1]:
     ``tip_min``, ``tip_max`` ([X, Y], Hermite-refined), ``dominant_omega`` (of tip X, by
-    plots.dominant_frequency), ``strobe`` (tip X at the multiples of ``period``) and
+    plots_response.dominant_frequency), ``strobe`` (tip X at the multiples of ``period``) and
     ``tip_at`` (tip [X, Y] at each probe time). Times are matched to samples to 1e-9 h.
 
     The spectrum takes the samples with t < window[1], so that its record is window[1] -
     window[0] long for every step dividing the window: with the end sample included its
     length, and the peak estimate, would move by O(h) with the step (3e-6 relative at
     h = 0.0025 on the u = 8 limit cycle, against 2e-7 without)."""
-    from .plots import dominant_frequency  # matplotlib only when a frequency is wanted
+    from .plots_response import dominant_frequency  # no matplotlib at import
 
     t = np.asarray(t, dtype=float)
     h = float(t[1] - t[0])
@@ -346,7 +398,8 @@ def response_estimate(model: Model, y0: np.ndarray, t_end: float, record_from: f
                       probes: Sequence[float] = ()) -> ResponseEstimate:
     """Integrate eq. (5) from y0 at dt (dynamics.choose_step's rule if None) and at dt / 2;
     estimate the error of the dt run's response_quantities over [record_from, t_end] by
-    Richardson with INTEGRATOR_ORDER. Both runs are recorded from t = 0 to find the horizon.
+    Richardson with INTEGRATOR_ORDER. Both runs are recorded from t = 0 to find the horizon;
+    both runs' quantities are taken on the dt run's sample times.
 
     The window is snapped to the dt grid. With ``period`` the step divides it (stroboscopic
     samples exactly on the forcing phase).
@@ -363,7 +416,11 @@ def response_estimate(model: Model, y0: np.ndarray, t_end: float, record_from: f
     m = coarse.t.size
     horizon = predictability_horizon(coarse.t, coarse.tip, fine.tip[::2][:m])
     qc = response_quantities(coarse.t, coarse.tip, coarse.tip_rate, window, period, probes)
-    qf = response_quantities(fine.t, fine.tip, fine.tip_rate, window, period, probes)
+    # the fine run on the coarse run's sample times: the quantities then differ by the
+    # integrator's error only, not by that of the sampling (extrema, spectrum), which is
+    # the same for both and stated apart (tip_extremes)
+    qf = response_quantities(fine.t[::2][:m], fine.tip[::2][:m], fine.tip_rate[::2][:m],
+                             window, period, probes)
     parted = horizon is not None and horizon <= window[1]
     wall = time.perf_counter() - t0
     out = {}
@@ -398,3 +455,95 @@ def _pointwise_times(name, window, period, probes, value) -> np.ndarray:
 def _after(times: np.ndarray, horizon: float, shape: tuple) -> np.ndarray:
     late = times >= horizon
     return np.broadcast_to(late.reshape(late.shape + (1,) * (len(shape) - late.ndim)), shape)
+
+
+# --------------------------------------------------------------------------- cheap temporal
+
+
+def relative_errors(error: dict[str, np.ndarray], value: dict[str, np.ndarray]) -> dict:
+    """Relative errors in the keys of integrators.integrate's estimate, from absolute errors
+    of response_quantities: ``tip_x_range`` and ``strobe`` relative to the tip-X range
+    (at least RANGE_FLOOR), ``frequency`` to dominant_omega, ``max`` the largest."""
+    from .integrators import RANGE_FLOOR
+
+    rng = float(value["tip_max"][0] - value["tip_min"][0])
+    scale = max(abs(rng), RANGE_FLOOR)
+    out = {"tip_x_range": float(error["tip_max"][0] + error["tip_min"][0]) / scale}
+    w = float(value["dominant_omega"])
+    e = float(error["dominant_omega"])
+    out["frequency"] = e / abs(w) if math.isfinite(w) and math.isfinite(e) and w else None
+    if "strobe" in error and np.size(error["strobe"]):
+        s = np.asarray(error["strobe"], dtype=float)
+        out["strobe"] = float(s.max()) / scale if np.all(np.isfinite(s)) else None
+    finite = [v for v in out.values() if v is not None]
+    out["max"] = max(finite) if finite else None
+    return out
+
+
+def common_grid(h: float, first: int, every: int) -> tuple[int, int]:
+    """(start step, spacing in steps) of a record at step h (from step ``first``, every
+    ``every`` steps) whose times a run at 2 h also samples: both even."""
+    spacing = every if every % 2 == 0 else 2 * every
+    start = first if first % 2 == 0 else first + every
+    return start, spacing
+
+
+def doubled_step_estimate(model: Model, y0: np.ndarray, t_end: float, step, t: np.ndarray,
+                          tip: np.ndarray, rate: np.ndarray, first: int, every: int,
+                          integrator: str, hht_alpha: float = -0.05,
+                          period: float | None = None) -> ResponseEstimate:
+    """Step doubling on a run already made: a second run at 2 dt (half the cost), and the
+    error of the dt run's response_quantities |Q(dt) - Q(2 dt)| / (2^p - 1), p from
+    INTEGRATOR_ORDER (Richardson). The record (t, tip, rate) of the dt run started at step
+    ``first`` and took every ``every``-th step; both runs are compared on the times they
+    share (common_grid). Raises ComputationError if the 2 dt run fails (the caller falls
+    back on linearised_error).
+    """
+    t0 = time.perf_counter()
+    h = step.dt
+    p = INTEGRATOR_ORDER[integrator]
+    start, spacing = common_grid(h, first, every)
+    k0 = (start - first) // every
+    sel = slice(k0, None, spacing // every)
+    tt, pp, vv = t[sel], tip[sel], rate[sel]
+    coarse = simulate(model, y0, t_end, step=replace(step, dt=2.0 * h), record_from=start * h,
+                      every=spacing // 2, integrator=integrator, hht_alpha=hht_alpha)
+    m = min(tt.size, coarse.t.size)
+    window = (float(tt[0]), float(tt[m - 1]))
+    qf = response_quantities(tt[:m], pp[:m], vv[:m], window, period)
+    qc = response_quantities(coarse.t[:m], coarse.tip[:m], coarse.tip_rate[:m], window, period)
+    horizon = predictability_horizon(tt[:m], pp[:m], coarse.tip[:m])
+    parted = horizon is not None
+    method = (f"step doubling: a second run at 2 dt = {2 * h:.4g}, |Q(dt) - Q(2 dt)| / "
+              f"(2^p - 1) with p = {p:g}")
+    wall = time.perf_counter() - t0
+    out = {}
+    for name, value in qf.items():
+        if name == "strobe" and np.shape(value) != np.shape(qc[name]):
+            continue
+        err = np.abs(np.asarray(value) - np.asarray(qc[name])) / (2.0 ** p - 1.0)
+        out[name] = Estimate(value, err, method, wall, None, p)
+    note = (f"the runs at dt and 2 dt part by {PART_DISTANCE:g} at t = {horizon:.4g}"
+            if parted else f"the runs at dt and 2 dt stay within {PART_DISTANCE:g}")
+    return ResponseEstimate(out, horizon, parted, note, h, wall)
+
+
+def linearised_error(integrator: str, omega: float, h: float,
+                     hht_alpha: float = -0.05) -> tuple[float, float]:
+    """(relative frequency error, numerical damping ratio) of the fixed-step integrator on
+    the undamped oscillator x'' + omega^2 x = 0 at step h: |w_num - omega| / omega and
+    -ln|lambda| / (w_num h), lambda the principal eigenvalue of the amplification (RK4:
+    R(i omega h), R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24; HHT: the Hilber-Hughes-Taylor
+    matrix of integrators.coefficients). Small for omega h << 1: RK4 (omega h)^4 / 120 and
+    (omega h)^5 / 144, HHT about (omega h)^2 / 12 and -alpha omega h / 2."""
+    from .integrators import _amplification, coefficients
+
+    wh = float(omega) * h
+    if integrator == "rk4":
+        z = 1j * wh
+        lam = 1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24
+    else:
+        ev = np.linalg.eigvals(_amplification(*coefficients("hht", alpha=hht_alpha), wh))
+        lam = complex(ev[np.argmax(np.abs(ev.imag))])  # the oscillating pair (the third: real)
+    num = abs(math.atan2(lam.imag, lam.real))
+    return abs(num - wh) / wh, -math.log(abs(lam)) / num

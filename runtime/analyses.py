@@ -14,22 +14,24 @@ import concurrent.futures as cf
 import functools
 import math
 import os
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
-from . import __version__, budget
+from . import __version__, accuracy, budget
 from . import defaults as D
 from .budget import memory_guard
 from .dynamics import simulate_with
 from .eigen import spectrum
 from .eigen import stability as stability_scan
-from .errors import InputError
+from .errors import ComputationError, InputError
 from .model import Model, Parameters
 from .plots_response import dominant_frequency
 from .presentation import (
+    NOT_ESTIMATED,
     Progress,
     _frequency_text,
     _json_float,
@@ -193,8 +195,9 @@ def static(scene: Scene, model: Model, analysis: StaticAnalysis, outdir: Path,
            progress: Progress | None = None, *, plot: bool = True) -> Result:
     """Equilibria at the requested u, continued from u = 0 (eq. 7; Figs. 4, 5a).
 
-    Summary: ``u`` (as given), ``tip_displacement`` [[dX, dY], ...] from the reference tip and
-    the achieved Newton residual (``newton_summary``; arrays ``residual``, ``relative`` per u).
+    Summary: ``u`` (as given), ``tip_displacement`` [[dX, dY], ...] from the reference tip,
+    the achieved Newton residual (``newton_summary``; arrays ``residual``, ``relative`` per u)
+    and ``error`` (``_static_error``).
     """
     us = list(analysis.u)
     num = scene.numerics
@@ -209,6 +212,7 @@ def static(scene: Scene, model: Model, analysis: StaticAnalysis, outdir: Path,
     summary = {"u": [float(u) for u in us], "tip_displacement": tip.tolist(),
                **newton_summary(float(path.residual.max(initial=0.0)),
                                 float(path.relative.max(initial=0.0)), num.newton_tol)}
+    summary["error"] = _static_error(scene, model, us, path)
     arrays = {"u": np.array(us, dtype=float), "q": q, "tip_displacement": tip,
               "residual": path.residual, "relative": path.relative}
     return summary, arrays, pngs
@@ -223,11 +227,13 @@ def modes(scene: Scene, model: Model, analysis: ModesAnalysis, outdir: Path,
           progress: Progress | None = None, *, plot: bool = True) -> Result:
     """Complex frequencies and mode shapes about the equilibrium at u (eq. 8; Fig. 2, Table 1).
 
-    Summary: ``u``, ``omega`` [[Re w, Im w], ...] for the lowest ``count`` by Re w, and ``hz``
-    (Re w in Hz) for physical scenes. The plot shows the real part of each complex shape about
-    the equilibrium.
+    Summary: ``u``, ``omega`` [[Re w, Im w], ...] for the lowest ``count`` by Re w, ``hz``
+    (Re w in Hz) for physical scenes and ``error`` (``_modes_error``). The plot shows the
+    real part of each complex shape about the equilibrium.
     """
-    q = _equilibrium(scene, model, analysis.u, progress)
+    num = scene.numerics
+    eq = static_path(model, [analysis.u], num.u_step, num.newton_tol, progress)
+    q = eq.q[0]
     model.set(u=analysis.u)
     spec = spectrum(model, q[model.free], with_modes=True)
     k = min(analysis.count, spec.w.size)
@@ -238,6 +244,7 @@ def modes(scene: Scene, model: Model, analysis: ModesAnalysis, outdir: Path,
         hz = [omega_to_hz(float(z.real), scene.parameters, scene.length_scale) for z in w]
         summary["hz"] = hz
         titles = [f"{t} ({f:.1f} Hz)" for t, f in zip(titles, hz)]
+    summary["error"] = _modes_error(scene, model, analysis, eq, k)
     pngs = [_plots().mode_shapes(outdir / "modes.png", model.centreline(q),
                                  [model.centreline(shapes[:, j]) for j in range(k)],
                                  titles)] if plot else []
@@ -254,8 +261,9 @@ def stability(scene: Scene, model: Model, analysis: StabilityAnalysis, outdir: P
     """Eigenvalues about the static path over u; first loss of stability (eqs. 8-9; Fig. 5).
 
     Summary: ``u_cr`` (None if stable up to u_max), ``mode`` (branch numbered from u_min),
-    ``type`` ("flutter" or "divergence"), ``omega_cr`` (Re w at u_cr) and the achieved Newton
-    residual over every equilibrium used (``newton_summary``). Plots: Argand
+    ``type`` ("flutter" or "divergence"), ``omega_cr`` (Re w at u_cr), the achieved Newton
+    residual over every equilibrium used (``newton_summary``) and ``error``
+    (``_stability_error``). Plots: Argand
     diagram of the lowest four branches, Re w and Im w versus u, and the equilibria scanned.
     """
     st = stability_scan(model, analysis.u_max, analysis.u_min, analysis.u_step, analysis.tol,
@@ -266,6 +274,7 @@ def stability(scene: Scene, model: Model, analysis: StabilityAnalysis, outdir: P
                "u_max": analysis.u_max,
                **newton_summary(st.newton_residual, st.newton_relative,
                                 scene.numerics.newton_tol)}
+    summary["error"] = _stability_error(scene, model, analysis, st, progress)
     if progress is not None:
         found = (f"u_cr = {st.u_cr:.5g} ({st.kind}, mode {st.mode})" if st.u_cr is not None
                  else f"stable up to u = {analysis.u_max:g}")
@@ -290,6 +299,97 @@ def _stability_plots(scene: Scene, model: Model, st, outdir: Path) -> list[Path]
             reference=model.centreline(model.q0), values=st.u[keep],
             title="static configurations"),
     ]
+
+
+# --------------------------------------------------------------------------- error entries
+
+
+def _error_entry(how: list[str], t0: float, **fields) -> dict:
+    """An analysis's ``error``: the fields, ``how`` (the estimators, "; "-joined) and
+    ``wall_time`` (s spent on the estimates since t0), JSON-ready."""
+    return _json_ready({"how": "; ".join(how), **fields,
+                        "wall_time": time.perf_counter() - t0})
+
+
+def _newton_fields(residual: float, relative: float) -> dict:
+    return {"newton_residual": residual, "newton_residual_relative": relative}
+
+
+def _static_error(scene: Scene, model: Model, us: list[float], path: StaticPath) -> dict:
+    """Static ``error``: the Newton residual; ``tip_newton`` [[eX, eY], ...] per u, the tip's
+    error due to it (accuracy.newton_tip_error); ``tip_discretisation`` per u by a second
+    mesh and Richardson (accuracy.static_estimate) with numerics.error_estimate, else
+    NOT_ESTIMATED. Absolute, dimensionless lengths."""
+    t0 = time.perf_counter()
+    num = scene.numerics
+    saved = model.params.u
+    how = ["newton_residual: achieved max |r| (absolute, and relative to the force scale s)",
+           "tip_newton: |dq| at the tip, dq = K^-1 r with the tangent at each equilibrium"]
+    fields = _newton_fields(float(path.residual.max(initial=0.0)),
+                            float(path.relative.max(initial=0.0)))
+    fields["tip_newton"] = accuracy.newton_tip_error(model, us, path.q)
+    if num.error_estimate:
+        est = accuracy.static_estimate(model, us, num.u_step, num.newton_tol)
+        row = {float(u): i for i, u in enumerate(est.u)}
+        fields["tip_discretisation"] = np.array([est.tip.error[row[abs(float(u))]]
+                                                 for u in us])
+        fields["tip_discretisation_wall_time"] = est.tip.wall_time
+        how.append(f"tip_discretisation: {est.tip.method}")
+    else:
+        fields["tip_discretisation"] = NOT_ESTIMATED
+    model.set(u=saved)
+    return _error_entry(how, t0, **fields)
+
+
+def _modes_error(scene: Scene, model: Model, a: ModesAnalysis, eq: StaticPath,
+                 count: int) -> dict:
+    """Modes ``error``: the equilibrium's Newton residual; ``omega`` the discretisation error
+    |w - w_exact| of each complex frequency reported (accuracy.modes_estimate: a second mesh
+    and Richardson; ``hz`` the same in Hz for physical scenes) with numerics.error_estimate,
+    else NOT_ESTIMATED."""
+    t0 = time.perf_counter()
+    num = scene.numerics
+    how = ["newton_residual: achieved max |r| of the equilibrium"]
+    fields = _newton_fields(float(eq.residual.max()), float(eq.relative.max()))
+    if num.error_estimate:
+        est = accuracy.modes_estimate(model, a.u, count, num.u_step, num.newton_tol)
+        fields["omega"] = est.error
+        if scene.is_physical:
+            fields["hz"] = [omega_to_hz(float(e), scene.parameters, scene.length_scale)
+                            for e in est.error]
+        how.append(f"omega: {est.method}")
+    else:
+        fields["omega"] = NOT_ESTIMATED
+    model.set(u=a.u)
+    return _error_entry(how, t0, **fields)
+
+
+def _stability_error(scene: Scene, model: Model, a: StabilityAnalysis, st,
+                     progress: Progress | None) -> dict:
+    """Stability ``error``: the Newton residual over the equilibria; ``u_cr_bisection`` (half
+    the final bracket, at most tol / 2); ``u_cr`` and ``omega_cr`` by a second mesh and
+    Richardson (accuracy.critical_estimates, the bisection tolerance included in u_cr) with
+    numerics.error_estimate, else NOT_ESTIMATED."""
+    t0 = time.perf_counter()
+    num = scene.numerics
+    how = ["newton_residual: achieved max |r| over every equilibrium of the scan",
+           "u_cr_bisection: half the bracket width tol of the bisection"]
+    fields = _newton_fields(st.newton_residual, st.newton_relative)
+    fields["u_cr_bisection"] = 0.5 * a.tol if st.u_cr is not None else None
+    if num.error_estimate and st.u_cr is not None:
+        if progress is not None:
+            progress("stability: error estimate on the refined mesh")
+        est = accuracy.critical_estimates(model, a.u_max, a.u_min, a.u_step, a.tol,
+                                          num.newton_tol, coarse=st)
+        fields["u_cr"], fields["omega_cr"] = est["u_cr"].error, est["omega_cr"].error
+        how += [est["u_cr"].method, est["omega_cr"].method]
+    elif num.error_estimate:
+        fields["u_cr"] = fields["omega_cr"] = (f"not estimated: stable up to u_max = "
+                                               f"{a.u_max:g}")
+    else:
+        fields["u_cr"] = fields["omega_cr"] = NOT_ESTIMATED
+    return _error_entry(how, t0, **fields)
+
 
 
 # --------------------------------------------------------------------------- response
@@ -339,15 +439,19 @@ def response(scene: Scene, model: Model, analysis: ResponseAnalysis, outdir: Pat
     if t.size >= 4:
         dominant = _json_float(dominant_frequency(t, disp[:, 0]))
     window = [float(t[0]), float(t[-1])] if t.size else [float(a.record_from)] * 2
+    extremes = ([accuracy.tip_extremes(t, disp[:, c], r.tip_rate[:, c]) for c in range(2)]
+                if t.size else None)
     summary = {
         "u": float(a.u), "window": window,
-        "tip_min": disp.min(axis=0).tolist() if t.size else None,
-        "tip_max": disp.max(axis=0).tolist() if t.size else None,
+        "tip_min": [e[0] for e in extremes] if t.size else None,
+        "tip_max": [e[1] for e in extremes] if t.size else None,
         "dominant_omega": dominant, "dt": h, "steps": r.work["steps"],
         "integrator": r.integrator, "tolerance": scene.numerics.tolerance,
-        "error": _response_error(r.error), "work": r.work,
+        "work": r.work,
     }
     summary["classification"] = _classification(model, a, t, disp[:, 0], r)
+    summary["error"] = _response_error(scene, model, a, r, y0, step, first, every, period,
+                                       summary, progress)
     if not len(r.snaps):
         summary["shapes"] = (f"not recorded: the {r.integrator} run of integrators.integrate "
                              "keeps the tip only (no response_shapes.png)")
@@ -386,9 +490,11 @@ def _classification(model: Model, a: ResponseAnalysis, t: np.ndarray, x: np.ndar
 
 
 def _json_ready(value):
-    """Nested dicts and lists with NaN and infinities as None (JSON has neither)."""
+    """Nested dicts, lists and arrays with NaN and infinities as None (JSON has neither)."""
     if isinstance(value, dict):
         return {k: _json_ready(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        return _json_ready(value.tolist())
     if isinstance(value, (list, tuple)):
         return [_json_ready(v) for v in value]
     if isinstance(value, (float, np.floating)):
@@ -398,12 +504,120 @@ def _json_ready(value):
     return value
 
 
-def _response_error(error: dict) -> dict:
-    """The integrator's error estimate, JSON-ready; what it means when there is none."""
-    if not error:
-        return {"how": "not estimated: the fixed-step rk4 and hht loops make no estimate; "
-                       "set numerics.tolerance (or integrator = \"genalpha\") for one"}
-    return {k: (v if isinstance(v, str) else _json_float(v)) for k, v in error.items()}
+def _response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.ndarray,
+                    step, first: int, every: int, period: float | None, summary: dict,
+                    progress: Progress | None) -> dict:
+    """Response ``error`` (docs/scenes.md, "Errors in summary.json"): relative errors of the
+    reported quantities in integrators.integrate's keys (``tip_x_range``, ``frequency``,
+    ``strobe``, ``max``) and absolute ones of ``tip_min``/``tip_max``, with ``how``.
+
+    genalpha / newmark / a tolerance: the integrator's own estimate (a second run). Fixed-step
+    rk4 and hht, always: step doubling against a run at 2 dt (half the cost) where 2 dt is
+    inside the RK4 stability limit and the run succeeds, else the linearised integrator's
+    frequency error and numerical damping at dominant_omega (accuracy.linearised_error).
+    ``dt_half``: a second run at dt / 2 and Richardson (accuracy.response_estimate) with
+    numerics.error_estimate. Chaotic motion (the classification): pointwise errors
+    (``strobe``) are meaningless and the ``horizon`` is reported instead.
+    """
+    t0 = time.perf_counter()
+    num = scene.numerics
+    h = step.dt
+    n_rec = summary["window"][1] - summary["window"][0]
+    chaotic = summary["classification"].get("class") == "chaotic"
+    fields: dict = {"tip_sampling": _sampling_error(summary, h * every)}
+    how = ["tip_min/tip_max: extrema of the cubic Hermite interpolant of the recorded tip and "
+           "its rate; tip_sampling bounds its error, (omega dt_rec)^4 / 384 of the half "
+           "range (raw samples: (omega dt_rec)^2 / 8)"]
+    if r.error:
+        how.append(f"integrator ({r.integrator}): {r.error.get('how', '')}")
+        fields.update({k: v for k, v in r.error.items() if k != "how"})
+        fields["dt_half"] = ("not estimated: the integrator's own estimate (a second run) is "
+                             "the one given")
+        return _error_entry(how, t0, **_chaotic(fields, chaotic, None))
+    if r.t.size < 4 or n_rec <= 0:
+        how.append("not estimated: fewer than 4 samples recorded")
+        return _error_entry(how, t0, **fields)
+    cheap = None
+    if r.integrator == "rk4" and 2.0 * h > step.dt_max:
+        why = (f"2 dt = {2 * h:.4g} is beyond the RK4 stability limit {step.dt_max:.4g}")
+    else:
+        try:
+            cheap = accuracy.doubled_step_estimate(
+                model, y0, a.t_end, step, r.t, r.tip, r.tip_rate, first, every, r.integrator,
+                num.hht_alpha, period)
+        except ComputationError as err:
+            why = f"the run at 2 dt = {2 * h:.4g} failed ({' '.join(str(err).split()[:12])} ...)"
+    horizon = None
+    if cheap is not None:
+        fields.update(_quantity_errors(cheap))
+        how.append(next(iter(cheap.quantities.values())).method)
+        horizon = cheap.horizon
+    else:
+        fields.update(_linearised(r.integrator, summary["dominant_omega"], h, num.hht_alpha,
+                                  a.t_end))
+        how.append(f"linearised: the {r.integrator} amplification at dominant_omega and dt "
+                   f"({why}): frequency error, numerical damping_ratio and the phase error "
+                   "at t_end; the error of the higher modes and harmonics is not included")
+    if num.error_estimate:
+        if progress is not None:
+            progress("response: error estimate, a second run at dt / 2")
+        est = accuracy.response_estimate(model, y0, a.t_end, first * h, dt=h,
+                                         integrator=r.integrator, hht_alpha=num.hht_alpha,
+                                         period=period)
+        fine = _quantity_errors(est)
+        fine["horizon"] = est.horizon
+        fine["wall_time"] = est.wall_time
+        fields["dt_half"] = _chaotic(fine, chaotic, est.horizon)
+        how.append(f"dt_half: {next(iter(est.quantities.values())).method}")
+    else:
+        fields["dt_half"] = NOT_ESTIMATED
+    return _error_entry(how, t0, **_chaotic(fields, chaotic, horizon))
+
+
+def _quantity_errors(est) -> dict:
+    """accuracy.ResponseEstimate -> the error fields: absolute tip_min, tip_max and the
+    relative ones (accuracy.relative_errors)."""
+    q = est.quantities
+    value = {k: e.value for k, e in q.items()}
+    error = {k: e.error for k, e in q.items()}
+    # the error of the displacement's extremes is the tip position's (same offset)
+    return {"tip_min": error["tip_min"], "tip_max": error["tip_max"],
+            **accuracy.relative_errors(error, value)}
+
+
+def _linearised(integrator: str, omega: float | None, h: float, alpha: float,
+                t_end: float) -> dict:
+    if omega is None or not omega > 0:
+        return {"frequency": None, "damping_ratio": None, "phase": None}
+    rel, zeta = accuracy.linearised_error(integrator, omega, h, alpha)
+    return {"frequency": rel, "damping_ratio": zeta, "phase": rel * omega * t_end,
+            "max": rel}
+
+
+def _sampling_error(summary: dict, spacing: float) -> float | None:
+    """(omega dt_rec)^4 / 384 of the tip's half range: the bound on the Hermite interpolant's
+    error of a sinusoid at dominant_omega sampled every dt_rec."""
+    w = summary["dominant_omega"]
+    if w is None or summary["tip_min"] is None:
+        return None
+    half = 0.5 * max(hi - lo for lo, hi in zip(summary["tip_min"], summary["tip_max"]))
+    return (w * spacing) ** 4 / 384.0 * half
+
+
+def _chaotic(fields: dict, chaotic: bool, horizon: float | None) -> dict:
+    """Chaotic motion: the pointwise errors replaced by what they mean, and the horizon."""
+    if not chaotic:
+        return fields
+    fields = dict(fields)
+    if "strobe" in fields:
+        fields["strobe"] = ("meaningless: chaotic motion (classification); see horizon, "
+                            "after which two runs no longer agree pointwise")
+    fields["horizon"] = horizon
+    spread = [fields.get(k) for k in ("tip_x_range", "frequency")]
+    fields["max"] = max((v for v in spread if isinstance(v, float)), default=None)
+    fields["note"] = ("chaotic: tip_x_range and frequency errors are the spread between two "
+                      "runs, not pointwise errors")
+    return fields
 
 
 # --------------------------------------------------------------------------- bifurcation

@@ -1,8 +1,8 @@
 # SPDX-License-Identifier: MIT
 """Command line: ``ancfpipe run SCENE.toml``, ``ancfpipe gallery`` and ``ancfpipe scenes``.
 
-``ancfpipe run SCENE.toml [-o DIR] [--json] [--no-plots] [--reduced] [--allow-large]
-[--analyses NAMES]`` validates the scene, refuses what cannot finish (runtime/budget.py;
+``ancfpipe run SCENE.toml [-o DIR] [--json] [--no-plots] [--error-estimate] [--reduced]
+[--allow-large] [--analyses NAMES]`` validates the scene, refuses what cannot finish (runtime/budget.py;
 ``--allow-large`` lets through a run estimated at over an hour, never one that exceeds the
 memory), runs its analyses in file order and writes into DIR (default ``out/<scene stem>``):
 
@@ -10,7 +10,8 @@ memory), runs its analyses in file order and writes into DIR (default ``out/<sce
 * PNG plots (``static.png``, ``modes.png``, ``stability_argand.png``, ...), unless
   ``--no-plots`` (then matplotlib is never imported);
 * ``summary.json``: ``title``, ``description``, ``scene`` (path), ``reduced``, ``plots``
-  (false with ``--no-plots``), ``version``,
+  (false with ``--no-plots``), ``error_estimate`` (the expensive error estimates made:
+  ``numerics.error_estimate``, overridden by ``--error-estimate``), ``version``,
   ``analyses`` (name -> summary, in run order), ``wall_time`` (s per analysis and
   ``total``), ``files`` (every file of this run, relative to DIR, summary.json included)
   and ``warnings`` (scene.mesh_warnings: a mesh obviously too coarse for what is asked;
@@ -261,7 +262,7 @@ def _run_staged(scene: Scene, outdir: Path, staging: Path, names: Sequence[str],
     previous = _previous_files(outdir)
     summary: dict = {"title": scene.title, "description": scene.description,
                      "scene": scene.source, "reduced": reduced, "plots": plots,
-                     "version": __version__,
+                     "error_estimate": scene.numerics.error_estimate, "version": __version__,
                      "analyses": {}, "wall_time": {}, "files": [],
                      "warnings": mesh_warnings(scene)}
     for warning in summary["warnings"]:
@@ -357,6 +358,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     scene = load_scene(args.scene)
     if args.reduced:
         scene = reduce(scene)
+    if args.error_estimate:  # the flag overrides the scene's numerics.error_estimate
+        scene = replace(scene, numerics=replace(scene.numerics, error_estimate=True))
     names = _selected(scene, args.analyses)
     outdir = Path(args.output) if args.output else Path("out") / Path(args.scene).stem
     budget.check(scene, args.allow_large, names, _Progress(quiet=args.quiet))
@@ -454,6 +457,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     run.add_argument("--no-plots", action="store_true",
                      help="write no PNG plots (summary: plots false); faster, no matplotlib")
+    run.add_argument("--error-estimate", action="store_true",
+                     help="also make the expensive error estimates (second mesh, half step); "
+                          "overrides numerics.error_estimate")
     run.add_argument("--reduced", action="store_true",
                      help="reduced-resolution variant for smoke tests")
     run.add_argument("--analyses", metavar="NAMES",

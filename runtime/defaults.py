@@ -37,6 +37,9 @@ STEPS_PER_PERIOD = 40
 RK4_SAFETY = 0.8
 #: Stability scan: the bracket width in u to which u_cr is refined (its grid step is U_STEP).
 STABILITY_TOL = 1e-4
+#: Make the expensive error estimates (second mesh, half step) by default: no (they double
+#: the cost or more); numerics.error_estimate / ancfpipe run --error-estimate switch them on.
+ERROR_ESTIMATE = False
 #: Initial tip displacement of the bifurcation sweeps (the paper's 0.001 along Y, sec. 3.3).
 SWEEP_PERTURBATION = (0.0, 0.001)
 
@@ -59,6 +62,9 @@ class Numerics:
         rho_inf: generalized-alpha spectral radius at infinity in [0, 1].
         tolerance: relative error wanted for the reported response quantities (adaptive
             steps in integrators.integrate), or None for a fixed step.
+        error_estimate: also make the expensive error estimates (a second mesh for statics,
+            modes and u_cr; a second run at dt / 2 for responses); the cheap ones are always
+            made (docs/scenes.md, "Errors in summary.json").
     """
 
     gauss_points: int = GAUSS_POINTS
@@ -70,3 +76,4 @@ class Numerics:
     steps_per_period: int = STEPS_PER_PERIOD
     rho_inf: float = RHO_INF
     tolerance: float | None = None
+    error_estimate: bool = ERROR_ESTIMATE

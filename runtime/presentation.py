@@ -16,6 +16,8 @@ Progress = Callable[[str], None]
 
 #: Most shapes drawn in a configurations plot.
 MAX_SHAPES = 25
+#: What an ``error`` entry says in place of an expensive estimate that was not made.
+NOT_ESTIMATED = "not estimated: set numerics.error_estimate = true (or --error-estimate)"
 
 
 def _quiet(message: str) -> None:

@@ -138,7 +138,8 @@ def _parameters(top: _Table) -> ParametersTable | Physical:
 
 def _numerics(top: _Table) -> Numerics:
     t = top.table("numerics", ("gauss_points", "dt", "newton_tol", "u_step", "integrator",
-                               "hht_alpha", "steps_per_period", "rho_inf", "tolerance"))
+                               "hht_alpha", "steps_per_period", "rho_inf", "tolerance",
+                               "error_estimate"))
     if t is None:
         return Numerics()
     gauss_points = t.integer("gauss_points", D.GAUSS_POINTS)
@@ -160,6 +161,7 @@ def _numerics(top: _Table) -> Numerics:
         rho_inf=t.number("rho_inf", D.RHO_INF, ge=0.0, le=1.0),
         tolerance=t.number("tolerance", None, gt=0.0, lt=1.0,
                            fix="give a relative error such as 1e-3, or leave it out"),
+        error_estimate=t.boolean("error_estimate", D.ERROR_ESTIMATE),
     )
     if numerics.tolerance is not None:
         _check_tolerance(t, numerics)
