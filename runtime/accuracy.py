@@ -23,6 +23,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .dynamics import choose_step, simulate
+from .errors import ComputationError
 from .eigen import spectrum, stability, track
 from .geometry import build_pipe
 from .model import Model
@@ -480,52 +481,88 @@ def relative_errors(error: dict[str, np.ndarray], value: dict[str, np.ndarray]) 
     return out
 
 
-def common_grid(h: float, first: int, every: int) -> tuple[int, int]:
-    """(start step, spacing in steps) of a record at step h (from step ``first``, every
-    ``every`` steps) whose times a run at 2 h also samples: both even."""
-    spacing = every if every % 2 == 0 else 2 * every
-    start = first if first % 2 == 0 else first + every
+def common_grid(first: int, every: int, factor: int) -> tuple[int, int]:
+    """(start step, spacing in steps) of the samples of a record at step h (from step
+    ``first``, every ``every`` steps) that a run at ``factor`` h also takes: both multiples
+    of ``factor``, the start the first such record step."""
+    spacing = math.lcm(every, factor)
+    start = next(first + j * every for j in range(factor) if (first + j * every) % factor == 0)
     return start, spacing
 
 
-def doubled_step_estimate(model: Model, y0: np.ndarray, t_end: float, step, t: np.ndarray,
-                          tip: np.ndarray, rate: np.ndarray, first: int, every: int,
-                          integrator: str, hht_alpha: float = -0.05,
-                          period: float | None = None) -> ResponseEstimate:
-    """Step doubling on a run already made: a second run at 2 dt (half the cost), and the
-    error of the dt run's response_quantities |Q(dt) - Q(2 dt)| / (2^p - 1), p from
-    INTEGRATOR_ORDER (Richardson). The record (t, tip, rate) of the dt run started at step
-    ``first`` and took every ``every``-th step; both runs are compared on the times they
-    share (common_grid). Raises ComputationError if the 2 dt run fails (the caller falls
-    back on linearised_error).
+#: RK4 step doubling only where the run at 2 dt is at most this fraction of the stability
+#: limit: nearer to it the stiff (axial) modes are far from the asymptotic h^4 regime and
+#: the estimate fell 10x short on the u = 8 transient (3 elements, 2 dt = 0.8 limit; honest
+#: at 0.4, tests/integration/test_error_entries.py).
+RK4_DOUBLING_LIMIT = 0.5
+#: Range of the order observed from three HHT runs (h, 2 h, 4 h): 2 in theory; about 1 on
+#: transients with unresolved stiff modes, whose numerical damping per step (not per time)
+#: sets their content (the u = 8 transient on 3 elements: errors 4.0e-3 and 2.0e-3 at h and
+#: h / 2 for the tip-X range).
+HHT_ORDER_RANGE = (1.0, 2.0)
+
+
+def coarse_step_estimate(model: Model, y0: np.ndarray, t_end: float, step, t: np.ndarray,
+                         tip: np.ndarray, rate: np.ndarray, first: int, every: int,
+                         integrator: str, hht_alpha: float = -0.05,
+                         period: float | None = None) -> ResponseEstimate:
+    """Step doubling on a run already made (cheap: the extra runs cost 1/2, or 1/2 + 1/4).
+
+    RK4: a run at 2 dt, error of the dt run's response_quantities |Q(h) - Q(2h)| / (2^4 - 1).
+    HHT: runs at 2 dt and 4 dt, the order p observed from the three (clipped to
+    HHT_ORDER_RANGE, 2 where it cannot be measured) and |Q(h) - Q(2h)| / (2^p - 1). The
+    record (t, tip, rate) of the dt run started at step ``first`` and took every
+    ``every``-th step; all runs are compared on the times they share (common_grid), so the
+    differences are the integrator's, not the sampling's. Raises ComputationError if a
+    coarser run fails (the caller then falls back on linearised_error).
     """
     t0 = time.perf_counter()
     h = step.dt
-    p = INTEGRATOR_ORDER[integrator]
-    start, spacing = common_grid(h, first, every)
+    factors = (2, 4) if integrator == "hht" else (2,)
+    start, spacing = common_grid(first, every, factors[-1])
     k0 = (start - first) // every
     sel = slice(k0, None, spacing // every)
-    tt, pp, vv = t[sel], tip[sel], rate[sel]
-    coarse = simulate(model, y0, t_end, step=replace(step, dt=2.0 * h), record_from=start * h,
-                      every=spacing // 2, integrator=integrator, hht_alpha=hht_alpha)
-    m = min(tt.size, coarse.t.size)
+    runs = [(t[sel], tip[sel], rate[sel])]
+    dropped = ""
+    for f in factors:
+        try:
+            r = simulate(model, y0, t_end, step=replace(step, dt=f * h),
+                         record_from=start * h, every=spacing // f, integrator=integrator,
+                         hht_alpha=hht_alpha)
+        except ComputationError:
+            if f == factors[0]:
+                raise
+            dropped = f"; the run at {f} dt failed, order {INTEGRATOR_ORDER[integrator]:g} assumed"
+            break
+        runs.append((r.t, r.tip, r.tip_rate))
+    m = min(run[0].size for run in runs)
+    tt = runs[0][0][:m]
     window = (float(tt[0]), float(tt[m - 1]))
-    qf = response_quantities(tt[:m], pp[:m], vv[:m], window, period)
-    qc = response_quantities(coarse.t[:m], coarse.tip[:m], coarse.tip_rate[:m], window, period)
-    horizon = predictability_horizon(tt[:m], pp[:m], coarse.tip[:m])
-    parted = horizon is not None
-    method = (f"step doubling: a second run at 2 dt = {2 * h:.4g}, |Q(dt) - Q(2 dt)| / "
-              f"(2^p - 1) with p = {p:g}")
+    qs = [response_quantities(tt, p[:m], v[:m], window, period) for _t, p, v in runs]
+    horizon = predictability_horizon(tt, runs[0][1][:m], runs[1][1][:m])
     wall = time.perf_counter() - t0
+    p_theory = INTEGRATOR_ORDER[integrator]
     out = {}
-    for name, value in qf.items():
-        if name == "strobe" and np.shape(value) != np.shape(qc[name]):
+    for name, value in qs[0].items():
+        if any(np.shape(q[name]) != np.shape(value) for q in qs):
             continue
-        err = np.abs(np.asarray(value) - np.asarray(qc[name])) / (2.0 ** p - 1.0)
-        out[name] = Estimate(value, err, method, wall, None, p)
+        d12 = np.abs(np.asarray(value) - np.asarray(qs[1][name]))
+        p = p_theory
+        if len(qs) > 2:
+            d24 = np.abs(np.asarray(qs[1][name]) - np.asarray(qs[2][name]))
+            a, b = float(np.max(d12, initial=0.0)), float(np.max(d24, initial=0.0))
+            if a > 0 and b > 0 and math.isfinite(a) and math.isfinite(b):
+                p = min(max(math.log2(b / a), HHT_ORDER_RANGE[0]), HHT_ORDER_RANGE[1])
+            method = (f"step doubling: runs at 2 dt = {2 * h:.4g} and 4 dt, |Q(dt) - "
+                      f"Q(2 dt)| / (2^p - 1) with the observed order p (in "
+                      f"{HHT_ORDER_RANGE[0]:g}..{HHT_ORDER_RANGE[1]:g})")
+        else:
+            method = (f"step doubling: a run at 2 dt = {2 * h:.4g}, |Q(dt) - Q(2 dt)| / "
+                      f"(2^p - 1) with p = {p:g}{dropped}")
+        out[name] = Estimate(value, d12 / (2.0 ** p - 1.0), method, wall, None, p)
     note = (f"the runs at dt and 2 dt part by {PART_DISTANCE:g} at t = {horizon:.4g}"
-            if parted else f"the runs at dt and 2 dt stay within {PART_DISTANCE:g}")
-    return ResponseEstimate(out, horizon, parted, note, h, wall)
+            if horizon is not None else f"the runs at dt and 2 dt stay within {PART_DISTANCE:g}")
+    return ResponseEstimate(out, horizon, horizon is not None, note, h, wall)
 
 
 def linearised_error(integrator: str, omega: float, h: float,

@@ -512,8 +512,9 @@ def _response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.n
     ``strobe``, ``max``) and absolute ones of ``tip_min``/``tip_max``, with ``how``.
 
     genalpha / newmark / a tolerance: the integrator's own estimate (a second run). Fixed-step
-    rk4 and hht, always: step doubling against a run at 2 dt (half the cost) where 2 dt is
-    inside the RK4 stability limit and the run succeeds, else the linearised integrator's
+    rk4 and hht, always: step doubling (accuracy.coarse_step_estimate: a run at 2 dt, for
+    HHT also 4 dt and the observed order) where 2 dt is within RK4_DOUBLING_LIMIT of the RK4
+    stability limit and the runs succeed, else the linearised integrator's
     frequency error and numerical damping at dominant_omega (accuracy.linearised_error).
     ``dt_half``: a second run at dt / 2 and Richardson (accuracy.response_estimate) with
     numerics.error_estimate. Chaotic motion (the classification): pointwise errors
@@ -538,11 +539,12 @@ def _response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.n
         how.append("not estimated: fewer than 4 samples recorded")
         return _error_entry(how, t0, **fields)
     cheap = None
-    if r.integrator == "rk4" and 2.0 * h > step.dt_max:
-        why = (f"2 dt = {2 * h:.4g} is beyond the RK4 stability limit {step.dt_max:.4g}")
+    if r.integrator == "rk4" and 2.0 * h > accuracy.RK4_DOUBLING_LIMIT * step.dt_max:
+        why = (f"2 dt = {2 * h:.4g} is above {accuracy.RK4_DOUBLING_LIMIT:g} of the RK4 "
+               f"stability limit {step.dt_max:.4g}")
     else:
         try:
-            cheap = accuracy.doubled_step_estimate(
+            cheap = accuracy.coarse_step_estimate(
                 model, y0, a.t_end, step, r.t, r.tip, r.tip_rate, first, every, r.integrator,
                 num.hht_alpha, period)
         except ComputationError as err:

@@ -34,13 +34,19 @@ def _summary(key: str) -> property:
 @dataclass(frozen=True, eq=False)
 class AnalysisResult:
     """What every analysis returns: ``summary`` (JSON-ready), ``arrays`` (all of them, as in
-    the .npz), ``files`` written (empty without an output folder) and the ``dofmap``."""
+    the .npz), ``files`` written (empty without an output folder) and the ``dofmap``;
+    ``error`` is the summary's error entry (docs/scenes.md, "Errors in summary.json"; None
+    for an analysis without one)."""
 
     name: str
     summary: Mapping
     arrays: Mapping[str, np.ndarray]
     dofmap: DofMap
     files: tuple[Path, ...] = ()
+
+    @property
+    def error(self) -> Mapping | None:
+        return self.summary.get("error")
 
     def free(self, q: np.ndarray) -> np.ndarray:
         """Free coordinates of full ones (last axis)."""
@@ -87,8 +93,8 @@ class ResponseResult(AnalysisResult):
     """Time history: ``t``, ``tip_displacement`` (n, 2) from the reference tip, ``poincare``
     (k, 2: X and its rate once per forcing period), ``q_static`` (full) and the final state
     ``y_final`` = [q, qd] on the free coordinates (``q_final``: its q in full coordinates);
-    the summary's ``classification`` (classify.classify_response) and ``error`` (the
-    integrator's estimate)."""
+    the summary's ``classification`` (classify.classify_response); ``error`` as for every
+    analysis."""
 
     t = _array("t")
     tip_displacement = _array("tip_displacement")
@@ -96,7 +102,6 @@ class ResponseResult(AnalysisResult):
     q_static = _array("q_static")
     y_final = _array("y_final")
     classification = _summary("classification")
-    error = _summary("error")
 
     @property
     def q_final(self) -> np.ndarray:

@@ -36,12 +36,20 @@ def test_no_plots_writes_the_same_results_without_pngs_or_matplotlib(tmp_path):
     assert not list(without.glob("*.png"))
     assert [f for f in reference["files"] if f.endswith(".png")]  # the default still plots
     # every number of every analysis is the same as with plots (deterministic, same process
-    # layout); only the folder named by the bifurcation's checkpoints differs
+    # layout); only the folder named by the bifurcation's checkpoints and the wall times of
+    # the error estimates differ
     for name, result in reference["analyses"].items():
-        other = dict(summary["analyses"][name])
+        other = _untimed(summary["analyses"][name])
         if "checkpoints" in result:
             other["checkpoints"] = result["checkpoints"]
-        assert other == result, name
+        assert other == _untimed(result), name
+
+
+def _untimed(value):
+    """``value`` without the ``wall_time`` entries of nested dicts (error estimates)."""
+    if isinstance(value, dict):
+        return {k: _untimed(v) for k, v in value.items() if not k.endswith("wall_time")}
+    return value
 
 
 def test_import_of_the_command_line_loads_no_matplotlib_nor_scipy():

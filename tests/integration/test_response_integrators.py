@@ -88,7 +88,9 @@ def test_genalpha_tolerance_on_the_u8_limit_cycle(tmp_path):
     assert ga["work"]["steps"] < rk["work"]["steps"] / 10
     assert ga["work"]["newton"] >= ga["work"]["steps"] and rk["work"]["newton"] == 0
     assert ga["work"]["total"]["runs"] >= 2
-    assert "not estimated" in rk["error"]["how"] and "shapes" in ga
+    # RK4 at 0.8 of its limit: no run at 2 dt, the linearised estimate (far below 1e-3)
+    assert "linearised" in rk["error"]["how"] and 0.0 < rk["error"]["frequency"] < 1e-6
+    assert "shapes" in ga
     assert "shapes" not in rk
     # classified without an exponent: period-1 in oscillations, its maxima one cluster, the
     # lines at the flutter frequency and its harmonics (commensurate with the lowest)

@@ -179,3 +179,40 @@ def test_response_estimate_flags_parting_and_withholds_late_pointwise_errors():
     times = (math.ceil(0.0) + np.arange(strobe.value.size)) * T
     assert np.all(np.isnan(strobe.error[times >= est.horizon]))
     assert np.all(np.isfinite(strobe.error[times < est.horizon]))
+
+
+# --------------------------------------------------------------------------- cheap estimates
+
+
+def test_newton_tip_error_is_the_tip_error_of_a_perturbed_equilibrium():
+    """An equilibrium moved by 1e-6 (random, all free coordinates): the one-solve estimate
+    |K^-1 r| at the tip against the true tip error; Newton's linear model is exact to
+    O(1e-12) there, so the two agree to 1 % (far inside the factor 3)."""
+    m = l_pipe(1)
+    q = statics.continuation(m, [3.0]).q[0]
+    dq = np.zeros_like(q)
+    dq[m.free] = 1e-6 * np.random.default_rng(1).standard_normal(m.n_free)
+    m.set(u=1.0)
+    est = acc.newton_tip_error(m, [3.0], q + dq)[0]
+    true = np.abs(m.tip(q + dq) - m.tip(q))
+    np.testing.assert_allclose(est, true, rtol=1e-2)
+    assert m.params.u == 1.0  # left as it was
+
+
+def test_common_grid_times_are_on_both_runs():
+    for first, every, factor in [(0, 1, 2), (3, 3, 2), (5, 5, 4), (6, 3, 4), (7, 1, 4)]:
+        start, spacing = acc.common_grid(first, every, factor)
+        assert start >= first and (start - first) % every == 0 and start % factor == 0
+        assert spacing % every == 0 and spacing % factor == 0 and start - first < factor * every
+
+
+def test_linearised_error_follows_the_known_series():
+    """RK4: (omega h)^4 / 120 and damping (omega h)^5 / 144; HHT (alpha = 0, trapezoidal
+    rule): frequency error (omega h)^2 / 12 and no damping."""
+    for wh in (0.01, 0.05):
+        rel, zeta = acc.linearised_error("rk4", wh, 1.0)
+        assert rel == pytest.approx(wh**4 / 120, rel=1e-2)
+        assert zeta == pytest.approx(wh**5 / 144, rel=1e-2)
+        rel, zeta = acc.linearised_error("hht", wh, 1.0, hht_alpha=0.0)
+        assert rel == pytest.approx(wh**2 / 12, rel=1e-2) and abs(zeta) < 1e-12
+        assert acc.linearised_error("hht", wh, 1.0, hht_alpha=-0.05)[1] > 0  # it damps
