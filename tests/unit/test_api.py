@@ -72,7 +72,10 @@ def test_scene_run_returns_typed_results_equal_to_the_folder_run(tmp_path):
     assert (tmp_path / "out" / "summary.json").is_file() and disk.summary["files"]
     np.testing.assert_allclose(disk.modes.w, mem.modes.w, rtol=0, atol=0)
     np.testing.assert_allclose(disk.static.q, mem.static.q, rtol=0, atol=0)
-    assert mem.static.summary == disk.summary["analyses"]["static"]
+    # equal but for the wall time of the error estimate
+    untimed = [{**d, "error": {k: v for k, v in d["error"].items() if k != "wall_time"}}
+               for d in (mem.static.summary, disk.summary["analyses"]["static"])]
+    assert untimed[0] == untimed[1]
     # straight cantilever at u = 0: tip unmoved; the clamp's 4 coordinates are fixed
     assert np.abs(mem.static.tip_displacement[0]).max() < 1e-12
     q = mem.static.q[1]
