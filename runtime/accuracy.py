@@ -536,6 +536,8 @@ def coarse_step_estimate(model: Model, y0: np.ndarray, t_end: float, step, t: np
             break
         runs.append((r.t, r.tip, r.tip_rate))
     m = min(run[0].size for run in runs)
+    if m < 4:
+        raise ComputationError(f"only {m} sample times shared by the runs at dt and 2 dt")
     tt = runs[0][0][:m]
     window = (float(tt[0]), float(tt[m - 1]))
     qs = [response_quantities(tt, p[:m], v[:m], window, period) for _t, p, v in runs]
