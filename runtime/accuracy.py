@@ -562,8 +562,14 @@ def coarse_step_estimate(model: Model, y0: np.ndarray, t_end: float, step, t: np
             method = (f"step doubling: a run at 2 dt = {2 * h:.4g}, |Q(dt) - Q(2 dt)| / "
                       f"(2^p - 1) with p = {p:g}{dropped}")
         out[name] = Estimate(value, d12 / (2.0 ** p - 1.0), method, wall, None, p)
-    note = (f"the runs at dt and 2 dt part by {PART_DISTANCE:g} at t = {horizon:.4g}"
-            if horizon is not None else f"the runs at dt and 2 dt stay within {PART_DISTANCE:g}")
+    if horizon is None:
+        note = f"the runs at dt and 2 dt stay within {PART_DISTANCE:g} from t = {tt[0]:.4g}"
+    elif horizon <= tt[0]:
+        note = (f"the runs at dt and 2 dt are {PART_DISTANCE:g} apart at the first time they "
+                f"are compared, t = {tt[0]:.4g} (the record's start): the horizon is at or "
+                "before it")
+    else:
+        note = f"the runs at dt and 2 dt part by {PART_DISTANCE:g} at t = {horizon:.4g}"
     return ResponseEstimate(out, horizon, horizon is not None, note, h, wall)
 
 

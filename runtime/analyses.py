@@ -534,7 +534,7 @@ def _response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.n
         fields.update({k: v for k, v in r.error.items() if k != "how"})
         fields["dt_half"] = ("not estimated: the integrator's own estimate (a second run) is "
                              "the one given")
-        return _error_entry(how, t0, **_chaotic(fields, chaotic, None))
+        return _error_entry(how, t0, **fields)
     if r.t.size < 4 or n_rec <= 0:
         how.append("not estimated: fewer than 4 samples recorded")
         return _error_entry(how, t0, **fields)
@@ -549,11 +549,13 @@ def _response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.n
                 num.hht_alpha, period)
         except ComputationError as err:
             why = f"the run at 2 dt = {2 * h:.4g} failed ({' '.join(str(err).split()[:12])} ...)"
-    horizon = None
+    horizon = ("not estimated: no second run (set numerics.error_estimate = true, or "
+               "--error-estimate)")
     if cheap is not None:
         fields.update(_quantity_errors(cheap))
         how.append(next(iter(cheap.quantities.values())).method)
         horizon = cheap.horizon
+        fields["horizon_how"] = cheap.note
     else:
         fields.update(_linearised(r.integrator, summary["dominant_omega"], h, num.hht_alpha,
                                   a.t_end))
@@ -566,14 +568,17 @@ def _response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.n
         est = accuracy.response_estimate(model, y0, a.t_end, first * h, dt=h,
                                          integrator=r.integrator, hht_alpha=num.hht_alpha,
                                          period=period)
-        fine = _quantity_errors(est)
-        fine["horizon"] = est.horizon
+        fine = _pointwise(_quantity_errors(est), chaotic, est.horizon)
+        fine["horizon_how"] = est.note
         fine["wall_time"] = est.wall_time
-        fields["dt_half"] = _chaotic(fine, chaotic, est.horizon)
+        fields["dt_half"] = fine
+        if isinstance(horizon, str):  # no cheap second run: the horizon of these two
+            horizon = est.horizon
+            fields["horizon_how"] = est.note
         how.append(f"dt_half: {next(iter(est.quantities.values())).method}")
     else:
         fields["dt_half"] = NOT_ESTIMATED
-    return _error_entry(how, t0, **_chaotic(fields, chaotic, horizon))
+    return _error_entry(how, t0, **_pointwise(fields, chaotic, horizon))
 
 
 def _quantity_errors(est) -> dict:
@@ -606,19 +611,26 @@ def _sampling_error(summary: dict, spacing: float) -> float | None:
     return (w * spacing) ** 4 / 384.0 * half
 
 
-def _chaotic(fields: dict, chaotic: bool, horizon: float | None) -> dict:
-    """Chaotic motion: the pointwise errors replaced by what they mean, and the horizon."""
-    if not chaotic:
+def _pointwise(fields: dict, chaotic: bool, horizon) -> dict:
+    """The ``horizon`` of two runs (None: they stay within accuracy.PART_DISTANCE; a string:
+    there is no second run) and, for chaotic motion or runs that part, the pointwise errors
+    (``strobe``) replaced by what they mean; ``max`` then of tip_x_range and frequency."""
+    fields = dict(fields, horizon=horizon)
+    parted = isinstance(horizon, float)
+    if not (chaotic or parted):
         return fields
-    fields = dict(fields)
+    when = f"t = {horizon:.4g}" if parted else "a time not estimated"
     if "strobe" in fields:
-        fields["strobe"] = ("meaningless: chaotic motion (classification); see horizon, "
-                            "after which two runs no longer agree pointwise")
-    fields["horizon"] = horizon
+        fields["strobe"] = (f"meaningless: the runs part by {accuracy.PART_DISTANCE:g} at "
+                            f"{when} (the predictability horizon); pointwise values after it "
+                            "have no error")
     spread = [fields.get(k) for k in ("tip_x_range", "frequency")]
     fields["max"] = max((v for v in spread if isinstance(v, float)), default=None)
-    fields["note"] = ("chaotic: tip_x_range and frequency errors are the spread between two "
-                      "runs, not pointwise errors")
+    fields["note"] = ("chaotic (classification): tip_x_range and frequency errors are the "
+                      "spread of two runs, not errors" if chaotic else
+                      f"the runs part at {when}: chaotic motion (then tip_x_range and "
+                      "frequency errors are only the spread of two runs) or the phase drift "
+                      "of a periodic one (then they are errors)")
     return fields
 
 

@@ -281,3 +281,29 @@ t_end = 0.3
     assert out[False]["analyses"]["static"]["error"]["tip_discretisation"] == NOT_ESTIMATED
     assert len(out[True]["analyses"]["static"]["error"]["tip_discretisation"][0]) == 2
     assert isinstance(out[True]["analyses"]["response"]["error"]["dt_half"], dict)
+
+
+def test_runs_that_part_give_a_horizon_instead_of_pointwise_errors(tmp_path):
+    """The chaotic case (u = 5, d0 = 0.05, omega = 70.5; 3 elements): HHT at dt and 2 dt part
+    by 1e-2 before the record starts (t = 2), RK4 at dt and dt / 2 near t = 2.2
+    (tests/unit/test_accuracy.py: near 2): the stroboscopic samples get no error, the
+    horizon is given."""
+    exc = {"d0": 0.05, "omega": 70.5, "direction": "x"}
+    resp = {"response": {"t_end": 12.0, "record_from": 2.0, "perturb_tip": [0.0, 0.001]}}
+    hht = _run(_l_pipe(1, 5.0, {"integrator": "hht"}, resp, exc), "response", tmp_path)
+    e = hht["error"]
+    assert e["horizon"] == pytest.approx(2.0, abs=0.01) and "at or before" in e["horizon_how"]
+    assert e["strobe"].startswith("meaningless") and "phase drift" in e["note"]
+    assert e["max"] == max(e["tip_x_range"], e["frequency"])
+    rk4 = _run(_l_pipe(1, 5.0, {"error_estimate": True}, resp, exc), "response", tmp_path)
+    half = rk4["error"]["dt_half"]
+    assert 2.0 < half["horizon"] < 3.0 and half["strobe"].startswith("meaningless")
+    assert rk4["error"]["horizon"] == half["horizon"]  # no cheap second run at 0.8 limit
+
+
+def test_chaotic_motion_replaces_pointwise_errors_even_without_parting():
+    fields = {"tip_x_range": 1e-3, "frequency": 2e-3, "strobe": 5e-2, "max": 5e-2}
+    out = an._pointwise(fields, True, None)
+    assert out["strobe"].startswith("meaningless") and out["max"] == 2e-3
+    assert out["horizon"] is None and out["note"].startswith("chaotic")
+    assert an._pointwise(fields, False, None) == {**fields, "horizon": None}
