@@ -591,4 +591,8 @@ def linearised_error(integrator: str, omega: float, h: float,
         ev = np.linalg.eigvals(_amplification(*coefficients("hht", alpha=hht_alpha), wh))
         lam = complex(ev[np.argmax(np.abs(ev.imag))])  # the oscillating pair (the third: real)
     num = abs(math.atan2(lam.imag, lam.real))
-    return abs(num - wh) / wh, -math.log(abs(lam)) / num
+    if integrator == "rk4":  # |R(i y)|^2 = 1 - y^6 / 72 + y^8 / 576, without cancellation
+        log_r = 0.5 * math.log1p(-wh**6 / 72 + wh**8 / 576)
+    else:
+        log_r = math.log(abs(lam))
+    return abs(num - wh) / wh, -log_r / num + 0.0

@@ -561,7 +561,9 @@ def _response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.n
                                   a.t_end))
         how.append(f"linearised: the {r.integrator} amplification at dominant_omega and dt "
                    f"({why}): frequency error, numerical damping_ratio and the phase error "
-                   "at t_end; the error of the higher modes and harmonics is not included")
+                   "at t_end; an indication only, not shown honest: the higher modes and "
+                   "harmonics are not included (set numerics.error_estimate = true for "
+                   "dt_half)")
     if num.error_estimate:
         if progress is not None:
             progress("response: error estimate, a second run at dt / 2")
