@@ -510,7 +510,8 @@ def coarse_step_estimate(model: Model, y0: np.ndarray, t_end: float, step, t: np
 
     RK4: a run at 2 dt, error of the dt run's response_quantities |Q(h) - Q(2h)| / (2^4 - 1).
     HHT: runs at 2 dt and 4 dt, the order p observed from the three (clipped to
-    HHT_ORDER_RANGE, 2 where it cannot be measured) and |Q(h) - Q(2h)| / (2^p - 1). The
+    HHT_ORDER_RANGE, 2 where it cannot be measured; 1 if the 4 dt run fails, which happens
+    where 2 dt is already far from the asymptotic regime) and |Q(h) - Q(2h)| / (2^p - 1). The
     record (t, tip, rate) of the dt run started at step ``first`` and took every
     ``every``-th step; all runs are compared on the times they share (common_grid), so the
     differences are the integrator's, not the sampling's. Raises ComputationError if a
@@ -532,7 +533,9 @@ def coarse_step_estimate(model: Model, y0: np.ndarray, t_end: float, step, t: np
         except ComputationError:
             if f == factors[0]:
                 raise
-            dropped = f"; the run at {f} dt failed, order {INTEGRATOR_ORDER[integrator]:g} assumed"
+            dropped = (f"; the run at {f} dt failed, so the 2 dt run is far from the "
+                       f"asymptotic regime: order {HHT_ORDER_RANGE[0]:g} assumed (the larger "
+                       "estimate)")
             break
         runs.append((r.t, r.tip, r.tip_rate))
     m = min(run[0].size for run in runs)
@@ -549,7 +552,7 @@ def coarse_step_estimate(model: Model, y0: np.ndarray, t_end: float, step, t: np
         if any(np.shape(q[name]) != np.shape(value) for q in qs):
             continue
         d12 = np.abs(np.asarray(value) - np.asarray(qs[1][name]))
-        p = p_theory
+        p = HHT_ORDER_RANGE[0] if dropped else p_theory
         if len(qs) > 2:
             d24 = np.abs(np.asarray(qs[1][name]) - np.asarray(qs[2][name]))
             a, b = float(np.max(d12, initial=0.0)), float(np.max(d24, initial=0.0))

@@ -307,3 +307,22 @@ def test_chaotic_motion_replaces_pointwise_errors_even_without_parting():
     assert out["strobe"].startswith("meaningless") and out["max"] == 2e-3
     assert out["horizon"] is None and out["note"].startswith("chaotic")
     assert an._pointwise(fields, False, None) == {**fields, "horizon": None}
+
+
+def test_hht_on_the_u8_transient_at_its_default_step(tmp_path):
+    """u = 8, 3 elements, HHT at its default step, t = 1..3: the 4 dt run's Newton fails, so
+    order 1 is assumed (without it, order 2, the tip-X range came out 3.2 times under). The
+    tip extremes and range are honest for both estimates; the frequency is not (its
+    estimates are 23 and 5.4 times the true 1.1e-6, docs/scenes.md), so it is left out."""
+    rk4_limit, _ = _limit(_response(1, {}, forced=False))
+    _, h = _limit(_response(1, {"integrator": "hht"}, forced=False), "hht")
+    h = 1.0 / math.ceil(1.0 / h)  # t = 1 and 3 on the grid
+    s = _run(_response(1, {"integrator": "hht", "error_estimate": True}, dt=h, forced=False),
+             "response", tmp_path)
+    k = math.ceil(h / (0.5 * rk4_limit))
+    ref = _run(_response(1, {}, dt=h / k, forced=False, every=k), "response", tmp_path)
+    assert ref["window"] == pytest.approx(s["window"], abs=1e-12)
+    true = _true_errors(s, ref)
+    assert "order 1 assumed" in s["error"]["how"]
+    _check_honest(s["error"], true, ("tip_min", "tip_max", "tip_x_range"), 1e-6)
+    _check_honest(s["error"]["dt_half"], true, ("tip_min", "tip_max", "tip_x_range"), 1e-6)
