@@ -2,9 +2,11 @@
 """Command line: ``ancfpipe run SCENE.toml``, ``ancfpipe gallery`` and ``ancfpipe scenes``.
 
 ``ancfpipe run SCENE.toml [-o DIR] [--json] [--no-plots] [--error-estimate] [--reduced]
-[--allow-large] [--analyses NAMES]`` validates the scene, refuses what cannot finish (runtime/budget.py;
-``--allow-large`` lets through a run estimated at over an hour, never one that exceeds the
-memory), runs its analyses in file order and writes into DIR (default ``out/<scene stem>``):
+[--allow-large] [--analyses NAMES]`` validates the scene, refuses what cannot finish
+(runtime/budget.py; ``--allow-large`` lets through a run estimated at over an hour, never one
+that exceeds the memory), runs its analyses in file order and writes into DIR (default
+``out/<scene stem>``); ``--error-estimate`` makes the expensive error estimates whatever
+``numerics.error_estimate`` says (docs/scenes.md, "Errors in summary.json"):
 
 * ``<analysis>.npz``: the analysis's arrays;
 * PNG plots (``static.png``, ``modes.png``, ``stability_argand.png``, ...), unless
