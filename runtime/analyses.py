@@ -558,7 +558,7 @@ def _response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.n
         fields["horizon_how"] = cheap.note
     else:
         fields.update(_linearised(r.integrator, summary["dominant_omega"], h, num.hht_alpha,
-                                  a.t_end))
+                                  a.t_end, period is not None))
         how.append(f"linearised: the {r.integrator} amplification at dominant_omega and dt "
                    f"({why}): frequency error, numerical damping_ratio and the phase error "
                    "at t_end; an indication only, not shown honest: the higher modes and "
@@ -595,11 +595,15 @@ def _quantity_errors(est) -> dict:
 
 
 def _linearised(integrator: str, omega: float | None, h: float, alpha: float,
-                t_end: float) -> dict:
+                t_end: float, forced: bool) -> dict:
+    none = ("not estimated: the linearised estimate gives the frequency only (set "
+            "numerics.error_estimate = true, or --error-estimate, for dt_half)")
+    keys = ("tip_min", "tip_max", "tip_x_range") + (("strobe",) if forced else ())
+    out = {k: none for k in keys}
     if omega is None or not omega > 0:
-        return {"frequency": None, "damping_ratio": None, "phase": None}
+        return {**out, "frequency": None, "damping_ratio": None, "phase": None, "max": None}
     rel, zeta = accuracy.linearised_error(integrator, omega, h, alpha)
-    return {"frequency": rel, "damping_ratio": zeta, "phase": rel * omega * t_end,
+    return {**out, "frequency": rel, "damping_ratio": zeta, "phase": rel * omega * t_end,
             "max": rel}
 
 

@@ -228,6 +228,8 @@ def test_rk4_at_its_default_step_gets_the_linearised_estimate(tmp_path):
     wh = s["dominant_omega"] * s["dt"]
     assert e["frequency"] == pytest.approx(wh**4 / 120, rel=1e-2)
     assert e["phase"] == pytest.approx(e["frequency"] * s["dominant_omega"] * 3.0)
+    assert all(e[k].startswith("not estimated") for k in ("tip_min", "tip_x_range"))
+    assert "strobe" not in e  # unforced: no stroboscopic samples
 
 
 def test_tip_extremes_are_interpolated_between_samples(tmp_path):
