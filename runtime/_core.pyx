@@ -827,3 +827,4 @@ cdef inline int _check_signals(long s) except -1 nogil:
 
 include "_integrate.pxi"
 include "_variational.pxi"
+include "_arnoldi.pxi"

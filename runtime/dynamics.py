@@ -45,19 +45,44 @@ def rk4_step_limit(lam: np.ndarray) -> float:
     lam = lam[np.abs(lam) > 1e-12]
     stiff = lam[np.abs(lam) >= 0.05 * np.abs(lam).max()]
     h_max = np.inf
-    for z in stiff:
-        if z.real >= 0:
-            h_max = min(h_max, 2 * math.sqrt(2) / abs(z))
-            continue
-        lo, hi = 0.0, 3.0 / abs(z)
+    neutral = stiff[stiff.real >= 0]
+    if neutral.size:
+        h_max = 2 * math.sqrt(2) / float(np.abs(neutral).max())
+    z = stiff[stiff.real < 0]
+    if z.size:  # the same bisection for every z at once
+        lo, hi = np.zeros(z.size), 3.0 / np.abs(z)
         for _ in range(60):
             mid = 0.5 * (lo + hi)
-            if rk4_amplification(np.array(mid * z)) <= 1.0 + 1e-12:
-                lo = mid
-            else:
-                hi = mid
-        h_max = min(h_max, lo)
+            ok = rk4_amplification(mid * z) <= 1.0 + 1e-12
+            lo = np.where(ok, mid, lo)
+            hi = np.where(ok, hi, mid)
+        h_max = min(h_max, float(lo.min()))
     return float(h_max)
+
+
+def largest_magnitude(M: np.ndarray, C: np.ndarray, K: np.ndarray, iterations: int = 40
+                      ) -> float:
+    """An estimate of |lambda|max of the state matrix A = [[0, I], [-M^-1 K, -M^-1 C]]
+    (eq. 9) by power iteration from a fixed start: the geometric mean of the growth factors
+    ||A x|| / ||x|| over the last half of ``iterations`` (a single factor overshoots by orders
+    of magnitude, A being far from normal; the mean settles within a few per cent of
+    |lambda|max: the L-pipe, u = 0..8). It only names the RK4 limit in an implicit step's
+    note and StepChoice.rho."""
+    n = M.shape[0]
+    X = -np.linalg.solve(M, np.hstack([K, C]))
+    x = np.cos(np.arange(2 * n) * 1.3) + 0.1
+    x /= np.linalg.norm(x)
+    logs = []
+    for _ in range(iterations):
+        y = np.concatenate([x[n:], X @ x])
+        size = float(np.linalg.norm(y))
+        if not (size > 0.0 and math.isfinite(size)):
+            break
+        logs.append(math.log(size))
+        x = y / size
+    if not logs:
+        return 0.0
+    return math.exp(sum(logs[len(logs) // 2:]) / len(logs[len(logs) // 2:]))
 
 
 @dataclass(frozen=True)
@@ -84,17 +109,22 @@ def choose_step(model: Model, q_free: np.ndarray, dt: float | None = None,
     """Choose the step: RK4 at safety * dt_max (dt > dt_max refused); the implicit methods
     (HHT, generalized-alpha, Newmark) by accuracy, the same rule for all.
 
+    RK4 needs every eigenvalue (the dense eigen analysis, rk4_step_limit); the implicit
+    methods only the 4 lowest modes (eigen.spectrum(count=4)), with rho = |lambda|max
+    estimated (largest_magnitude) and dt_max = 2 sqrt(2) / rho reported as an estimate.
+
     Implicit: 2 pi / (steps_per_period * omega_fast), omega_fast the larger of the 4th lowest |w|
     and twice the forcing frequency. With ``period`` the step divides it exactly. ``u``:
     the flow velocity (default the model's current one; the model is left as it was).
     """
-    spec = spectrum(model, q_free, u=u)
-    lam = spec.lam
-    mag = np.abs(lam)
-    rho = float(mag.max())
-    low = float(mag[mag > 1e-9 * rho].min())
-    dt_max = rk4_step_limit(lam)
-    if integrator in IMPLICIT:
+    if integrator in IMPLICIT:  # only the lowest 4 modes set the step: no dense solve
+        spec = spectrum(model, q_free, u=u, count=4)
+        with model.at(u=u):
+            rho = max(largest_magnitude(*model.linearised(q_free)),
+                      float(np.abs(spec.lam).max()))
+        mag = np.abs(spec.lam)
+        low = float(mag[mag > 1e-9 * rho].min())
+        dt_max = 2 * math.sqrt(2) / rho  # about (the imaginary-axis limit)
         fast = float(np.sort(np.abs(spec.w))[min(3, spec.w.size - 1)])
         if period is not None:
             fast = max(fast, 2.0 * 2 * math.pi / period)
@@ -103,9 +133,15 @@ def choose_step(model: Model, q_free: np.ndarray, dt: float | None = None,
             step = period / math.ceil(period / step - 1e-9)
         name = {"hht": "HHT", "genalpha": "generalized-alpha", "newmark": "Newmark"}[integrator]
         note = (f"{name} step {step:.3g} ({2 * math.pi / (fast * step):.3g} steps per period of "
-                f"omega = {fast:.3g}; the RK4 limit would be {dt_max:.3g})")
+                f"omega = {fast:.3g}; the RK4 limit would be about {dt_max:.3g})")
         log.info(note)
         return StepChoice(step, math.inf, rho, rho / low, note)
+    spec = spectrum(model, q_free, u=u)
+    lam = spec.lam
+    mag = np.abs(lam)
+    rho = float(mag.max())
+    low = float(mag[mag > 1e-9 * rho].min())
+    dt_max = rk4_step_limit(lam)
     if integrator != "rk4":
         raise InputError("integrator", f"unknown integrator {integrator!r}",
                          f"use one of {', '.join(D.INTEGRATORS)}")

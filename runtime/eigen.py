@@ -44,14 +44,24 @@ class Spectrum:
 
 
 def spectrum(model: Model, q_free: np.ndarray, with_modes: bool = False,
-             u: float | None = None) -> Spectrum:
+             u: float | None = None, count: int | None = None) -> Spectrum:
     """Eigenvalues of the state matrix [[0, I], [-M^-1 K, -M^-1 C]] (eqs. 8-9) about
     ``q_free``, at flow velocity ``u`` (default: the model's current u; the model is left
-    as it was)."""
-    import scipy.linalg as sla  # here, not at import (the command line's start)
+    as it was).
 
+    ``count``: only the lowest modes are needed; ``lam`` then holds (at least) the 2 count
+    eigenvalues of smallest |lambda| (``lowest``: shift-invert Arnoldi, residual-checked,
+    the dense solve when it does not converge), ``w`` the modes among them. Default (None)
+    and ``with_modes``: every eigenvalue, dense.
+    """
     with model.at(u=u):
         M, C, K = model.linearised(q_free)
+    if count is not None and not with_modes:
+        lam = lowest(M, C, K, 2 * count)
+        if lam is not None:
+            return _spectrum_of(lam)
+    import scipy.linalg as sla  # here, not at import (the command line's start)
+
     n = M.shape[0]
     try:
         cho = sla.cho_factor(M)
@@ -68,11 +78,7 @@ def spectrum(model: Model, q_free: np.ndarray, with_modes: bool = False,
         lam, V = sla.eig(A, check_finite=False)
     else:
         lam, V = sla.eigvals(A, check_finite=False), None
-    w = -1j * lam
-    scale = max(1.0, float(np.abs(lam).max()))
-    keep = (w.real > 1e-9 * scale) | (np.abs(lam.imag) <= 1e-9 * scale)
-    idx = np.flatnonzero(keep)
-    idx = idx[np.lexsort((w[idx].imag, np.round(w[idx].real, 12)))]
+    w, idx = _modes_of(lam)
     modes = None
     if with_modes:
         X = np.zeros((model.pipe.n_coords, idx.size), dtype=complex)
@@ -81,6 +87,87 @@ def spectrum(model: Model, q_free: np.ndarray, with_modes: bool = False,
         X /= X[big, np.arange(idx.size)]
         modes = X
     return Spectrum(w[idx], modes, lam)
+
+
+def _modes_of(lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(w = -i lambda, indices of the modes in lam sorted by Re w then Im w): one per
+    oscillatory pair (Re w > 0) and one per real lambda."""
+    w = -1j * lam
+    scale = max(1.0, float(np.abs(lam).max()))
+    keep = (w.real > 1e-9 * scale) | (np.abs(lam.imag) <= 1e-9 * scale)
+    idx = np.flatnonzero(keep)
+    return w, idx[np.lexsort((w[idx].imag, np.round(w[idx].real, 12)))]
+
+
+def _spectrum_of(lam: np.ndarray) -> Spectrum:
+    w, idx = _modes_of(lam)
+    return Spectrum(w[idx], None, lam)
+
+
+#: Arnoldi: a Ritz value theta counts as converged when its residual estimate is below this,
+#: relative to |theta|. The wanted eigenvalues then agree with the dense solve's to about
+#: 1e-11 relative (12-element L-pipe, u = 0..12; 1e-12 left 1.3e-10 on the outermost one).
+RITZ_TOL = 1e-14
+#: Krylov vectors beyond the wanted eigenvalues (and GUARD) at the first check (then 8 more
+#: per check): 30 converge the 12-element L-pipe's lowest 14 at the first check.
+KRYLOV_EXTRA = 30
+#: Eigenvalues computed beyond the k asked for (the outermost Ritz values converge last).
+GUARD = 2
+
+
+def lowest(M: np.ndarray, C: np.ndarray, K: np.ndarray, k: int) -> np.ndarray | None:
+    """The k eigenvalues lambda of M x'' + C x' + K x = 0 of smallest |lambda| (eq. 8), with
+    the conjugate of the last if it is complex, sorted by |lambda|; None when this path cannot
+    give them (the caller then solves densely): K singular, or a problem too small to gain.
+
+    Shift-invert at 0: Arnoldi (_core.arnoldi_extend, CGS2) on
+    B = A^-1 = [[-K^-1 C, -K^-1 M], [I, 0]], whose largest eigenvalues 1/lambda are the
+    wanted ones; the Krylov space grows until the residual estimate
+    |h_{m+1,m} y_m| / |theta| of each of the k + GUARD largest Ritz values theta is below
+    RITZ_TOL (the full space 2n, where Arnoldi is exact, at the most). The lowest modes of a
+    pipe are well separated from its stiff axial ones, so about k + 30 vectors suffice
+    (12-element L-pipe: 44 of 96 for k = 12). Missing an eigenvalue would need a start vector
+    without a component along it (a fixed start, not aligned with any mode in practice) or a
+    semisimple multiple eigenvalue (a Krylov space holds one eigenvector of it): the tests
+    compare with the dense solve across u.
+    """
+    from . import _core
+
+    n = M.shape[0]
+    N = 2 * n
+    m = min(N, k + GUARD + KRYLOV_EXTRA)
+    if m >= N or k < 1:
+        return None
+    try:
+        X = np.linalg.solve(K, np.hstack([C, M]))
+    except np.linalg.LinAlgError:
+        return None
+    if not np.all(np.isfinite(X)):
+        return None
+    X = np.ascontiguousarray(-X)
+    V = np.zeros((N + 1, N))  # rows: the Krylov vectors
+    H = np.zeros((N + 1, N))
+    v = np.sin(np.arange(1, N + 1) * 0.7548776662466927) + 0.5  # fixed start, no RNG state
+    V[0] = v / np.linalg.norm(v)
+    j = 0
+    while True:
+        j = _core.arnoldi_extend(X, V, H, j, m)
+        exact = j < m  # an invariant subspace
+        m = j
+        theta, Y = np.linalg.eig(H[:m, :m])
+        order = np.argsort(-np.abs(theta))
+        check = order[:k + GUARD]
+        res = np.abs(H[m, m - 1] * Y[m - 1, check]) / np.abs(theta[check])
+        if exact or m >= N or np.all(res <= RITZ_TOL):
+            break
+        m = min(N, m + 8)
+    want = order[:k]
+    if want.size < k or np.any(theta[want] == 0):
+        return None
+    last = theta[want[-1]]
+    if last.imag != 0.0 and k < order.size and not np.any(theta[want] == last.conjugate()):
+        want = order[:k + 1]
+    return 1.0 / theta[want]
 
 
 def track(ws: list[np.ndarray], count: int) -> np.ndarray:
@@ -130,6 +217,12 @@ class Stability:
     newton_relative: float = float("nan")
 
 
+def _margin(spec: Spectrum) -> float:
+    """Largest Re lambda - GROWTH_TOL max(1, |lambda|): > 0 exactly when ``_unstable``."""
+    lam = spec.lam
+    return float(np.max(lam.real - GROWTH_TOL * np.maximum(1.0, np.abs(lam))))
+
+
 def _unstable(spec: Spectrum) -> bool:
     lam = spec.lam
     return bool(np.any(lam.real > GROWTH_TOL * np.maximum(1.0, np.abs(lam))))
@@ -140,38 +233,71 @@ def stability(model: Model, u_max: float, u_min: float = 0.0, u_step: float = D.
               progress: Callable[[str], None] | None = None) -> Stability:
     """Scan u from u_min to u_max about the equilibria; refine the first loss of stability.
 
-    The first grid interval where an eigenvalue crosses into Re lambda > 0 is bisected (each
-    point a Newton solve from the lower bracket's equilibrium) until it is shorter than tol.
+    The first grid interval where an eigenvalue crosses into Re lambda > 0 is narrowed (each
+    point a Newton solve from the lower bracket's equilibrium) until it is shorter than tol:
+    a secant step on the growth rate straddled by two points 0.9 tol apart (4-6 solves
+    from a 0.25 bracket instead of bisection's 12), bisection when that does not halve it.
+
+    The scan and the bisection solve for the lowest ``count`` modes only
+    (``spectrum(count=)``, the shift-invert Arnoldi); every eigenvalue (dense) is checked
+    where it decides: at the last stable point (the lower bracket, or u_max when stable
+    throughout). Should a higher mode be unstable there (never seen on a pipe: the lowest
+    modes flutter or diverge first), the scan is redone with every eigenvalue at every point.
     """
     grid = np.unique(np.r_[np.arange(u_min, u_max, u_step), u_max])
     path = continuation(model, grid, u_step=u_step, tol=newton_tol, u_start=0.0)
     residual, relative = [path.residual.max()], [path.relative.max()]
-    specs = []
-    for u, q in zip(grid, path.q):
-        model.set(u=float(u))
-        specs.append(spectrum(model, q[model.free]))
-        if progress is not None:
-            progress(f"stability: u = {u:.3f}")
+    watch = count
+    for dense in (False, True):
+        specs = []
+        for u, q in zip(grid, path.q):
+            model.set(u=float(u))
+            specs.append(spectrum(model, q[model.free], count=None if dense else watch))
+            if progress is not None:
+                progress(f"stability: u = {u:.3f}")
+        first = next((i for i, s in enumerate(specs) if _unstable(s)), None)
+        if dense or first == 0:
+            break
+        last = len(grid) - 1 if first is None else first - 1
+        model.set(u=float(grid[last]))
+        if not _unstable(spectrum(model, path.q[last][model.free])):
+            break
     branches = track([s.w for s in specs], count)
-    first = next((i for i, s in enumerate(specs) if _unstable(s)), None)
     if first is None or first == 0:
         return Stability(None if first is None else float(grid[0]), None, None, None,
                          grid, branches, path.q, float(residual[0]), float(relative[0]))
     lo, hi = float(grid[first - 1]), float(grid[first])
     q_lo = path.q[first - 1][model.free]
-    spec_hi = specs[first]
-    while hi - lo > tol:
-        mid = 0.5 * (lo + hi)
-        point = continuation(model, [mid], u_step=u_step, tol=newton_tol, u_start=lo,
-                             q_start=q_lo)
+    spec_lo, spec_hi = specs[first - 1], specs[first]
+
+    def at(u: float) -> tuple[Spectrum, np.ndarray]:
+        point = continuation(model, [u], u_step=u_step, tol=newton_tol, u_start=lo,
+                             q_start=q_lo, start_converged=True)
         residual.append(point.residual.max())
         relative.append(point.relative.max())
-        q_mid = point.q[0][model.free]
-        s = spectrum(model, q_mid)
-        if _unstable(s):
-            hi, spec_hi = mid, s
+        q_u = point.q[0][model.free]
+        return spectrum(model, q_u, count=None if dense else watch), q_u
+
+    secant = True
+    while hi - lo > tol:
+        # the crossing of the growth rate, by a secant through the bracket (the rate is
+        # smooth there), straddled by two points 0.9 tol apart; a bisection after a
+        # secant step that did not halve the bracket
+        width = hi - lo
+        if secant:
+            g_lo, g_hi = _margin(spec_lo), _margin(spec_hi)
+            u_s = lo + width * g_lo / (g_lo - g_hi) if g_hi > g_lo else 0.5 * (lo + hi)
+            pts = [min(max(u_s - 0.45 * tol, lo + 0.05 * tol), hi - 0.95 * tol)]
+            pts.append(pts[0] + 0.9 * tol)
         else:
-            lo, q_lo = mid, q_mid
+            pts = [0.5 * (lo + hi)]
+        for u in pts:
+            s_u, q_u = at(u)
+            if _unstable(s_u):
+                hi, spec_hi = u, s_u
+                break
+            lo, q_lo, spec_lo = u, q_u, s_u
+        secant = hi - lo <= 0.5 * width
     crit = spec_hi.w[np.argmin(spec_hi.w.imag)]
     scale = max(1.0, abs(crit))
     kind = "flutter" if crit.real > 1e-6 * scale else "divergence"

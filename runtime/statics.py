@@ -26,7 +26,6 @@ the axis and is still the right step.
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -105,30 +104,40 @@ class NewtonResult:
 
 
 def factorise(K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """LU factors of a tangent stiffness; raises SingularTangent (never a LinAlgWarning)."""
-    import scipy.linalg as sla  # here, not at import: 0.3-0.5 s the command line's start
-    from scipy.linalg.lapack import dgecon
+    """LU factors (lu, 0-based pivots) of a tangent stiffness; raises SingularTangent (an
+    exact zero pivot, or a reciprocal condition number below RCOND_MIN).
+
+    LAPACK dgetrf and dgecon called directly (scipy.linalg.lu_factor's checks and wrappers
+    cost more than the factorisation at these sizes).
+    """
+    from scipy.linalg.lapack import dgecon, dgetrf  # here, not at import: the CLI's start
 
     if not np.all(np.isfinite(K)):
         raise SingularTangent("the tangent stiffness K_u + K_T has non-finite entries")
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", sla.LinAlgWarning)
-        try:
-            lu = sla.lu_factor(K, check_finite=False)
-        except (sla.LinAlgWarning, sla.LinAlgError) as err:  # an exact zero pivot
-            raise SingularTangent(f"the tangent stiffness K_u + K_T is singular ({err})") from None
-    rcond = float(dgecon(lu[0], float(np.abs(K).sum(axis=0).max()), norm="1")[0])
+    lu, piv, info = dgetrf(K)
+    if info > 0:
+        raise SingularTangent("the tangent stiffness K_u + K_T is singular (exactly zero "
+                              f"pivot in column {info})")
+    rcond = float(dgecon(lu, float(np.abs(K).sum(axis=0).max()), norm="1")[0])
     if not rcond >= RCOND_MIN:
         raise SingularTangent("the tangent stiffness K_u + K_T is singular to machine "
                               f"precision (reciprocal condition number {rcond:.1e})")
-    return lu
+    return lu, piv
+
+
+def lu_solve(lu: tuple[np.ndarray, np.ndarray], b: np.ndarray) -> np.ndarray:
+    """x with K x = b from ``factorise``'s factors (LAPACK dgetrs)."""
+    from scipy.linalg.lapack import dgetrs
+
+    x, info = dgetrs(lu[0], lu[1], b)
+    if info != 0:
+        raise ValueError(f"dgetrs: illegal argument {-info}")
+    return x
 
 
 def solve_tangent(K: np.ndarray, b: np.ndarray) -> np.ndarray:
     """K x = b for a tangent stiffness; raises SingularTangent instead of warning."""
-    import scipy.linalg as sla
-
-    return sla.lu_solve(factorise(K), b, check_finite=False)
+    return lu_solve(factorise(K), b)
 
 
 def tangent_and_scale(model: Model, q_free: np.ndarray) -> tuple[np.ndarray, float]:
@@ -159,8 +168,6 @@ def solve(model: Model, q_free: np.ndarray, tol: float = D.NEWTON_TOL,
     says why it stopped (a singular tangent, a non-finite residual, a stall at round-off:
     corrections below STALL_STEP that stop shrinking, or ``max_iter`` iterations).
     """
-    import scipy.linalg as sla
-
     q = np.array(q_free, dtype=float)
     r = model.static_residual(q)
     history, steps = [float(np.abs(r).max())], []
@@ -175,7 +182,7 @@ def solve(model: Model, q_free: np.ndarray, tol: float = D.NEWTON_TOL,
             lu = factorise(K)
         except SingularTangent as err:
             return NewtonResult(q, history, scale, False, "singular", str(err))
-        dq = -sla.lu_solve(lu, r, check_finite=False)
+        dq = -lu_solve(lu, r)
         size = _size(model, q)
         step = float(np.abs(dq).max())
         steps.append(step / size)
@@ -192,7 +199,7 @@ def solve(model: Model, q_free: np.ndarray, tol: float = D.NEWTON_TOL,
             r_trial = model.static_residual(trial)
             n_trial = float(np.abs(r_trial).max())
             if math.isfinite(n_trial):
-                simplified = float(np.abs(sla.lu_solve(lu, r_trial, check_finite=False)).max())
+                simplified = float(np.abs(lu_solve(lu, r_trial)).max())
                 if simplified <= (1.0 - 0.25 * lam) * step:
                     break
             lam *= 0.5
@@ -299,7 +306,8 @@ def newton(model: Model, q_free: np.ndarray, tol: float = D.NEWTON_TOL, max_iter
 def continuation(model: Model, targets: Sequence[float], u_step: float = D.U_STEP,
                  tol: float = D.NEWTON_TOL, u_start: float = 0.0, q_start: np.ndarray | None = None,
                  min_step: float = 1e-5,
-                 progress: Callable[[float], None] | None = None) -> StaticPath:
+                 progress: Callable[[float], None] | None = None,
+                 start_converged: bool = False) -> StaticPath:
     """Follow the equilibrium from (u_start, q_start) through increasing target velocities.
 
     The step in u is at most ``u_step``, halved when Newton fails, and the predictor is the
@@ -307,6 +315,8 @@ def continuation(model: Model, targets: Sequence[float], u_step: float = D.U_STE
     The model's u is left at the last target. Raises ComputationError if Newton fails at
     u_start, stalls at round-off above ``tol`` (halving cannot help), or the step collapses
     below ``min_step`` (the path has a fold or divergence point there).
+    ``start_converged``: q_start is already an equilibrium at u_start (converged to tol):
+    it is not solved again (targets above u_start only).
     """
     targets = np.asarray(sorted(float(t) for t in targets))
     if targets.size and targets[0] < u_start - 1e-14:
@@ -314,10 +324,13 @@ def continuation(model: Model, targets: Sequence[float], u_step: float = D.U_STE
     q = model.q0[model.free].copy() if q_start is None else np.array(q_start, dtype=float)
     u = float(u_start)
     model.set(u=u)
-    last = solve(model, q, tol)
-    if not last.converged:
-        raise failure(model, last, tol)
-    q = last.q
+    if start_converged and q_start is not None and targets.size and targets[0] > u + 1e-12:
+        last = None  # q_start is an equilibrium at u_start already (a path's point)
+    else:
+        last = solve(model, q, tol)
+        if not last.converged:
+            raise failure(model, last, tol)
+        q = last.q
     states, norms, rels, steps = [], [], [], 0
     for target in targets:
         h = min(u_step, target - u)
