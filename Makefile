@@ -46,10 +46,11 @@ test: check-generated  ## the full test suite (CI runs this; well under 15 min)
 test-fast: install  ## skip the slow time integrations and the derivation tests
 	$(PY) -m pytest -m "not slow and not derive"
 
-bench: install  ## speed ratios: compiled kernels vs lambdify/NumPy, RK4 step, sweep point, end to end
+bench: install  ## speed ratios: kernels vs lambdify/NumPy, steps, cost against mesh size, end to end
 	$(PY) bench/bench_kernels.py
 	@test ! -f bench/bench_runtime.py || $(PY) bench/bench_runtime.py
 	$(PY) bench/bench_integrators.py
+	$(PY) bench/bench_scaling.py
 	$(PY) bench/bench_end_to_end.py
 
 report: install  ## docs/accuracy.md + docs/accuracy/*.png: error against run time, measured now

@@ -4,7 +4,8 @@
     .venv/bin/python bench/bench_end_to_end.py
 
 The case of issue 8 item 6: the paper's L-pipe (12 elements) at u = 8, t_end = 50, recorded
-30..50 (the flutter limit cycle), ``numerics.integrator = "hht"``. Prints the best of 3 whole
+30..50 (the flutter limit cycle), ``numerics.integrator = "genalpha"`` with
+``numerics.tolerance = 1e-3`` (the target: at most 0.35 s). Prints the best of 3 whole
 processes (wall time), the same with plots, ``import ancfpipe.cli`` alone, and an
 in-process breakdown (wall time, best of 3 per stage): imports, SciPy's linear algebra
 (imported at the first solve), scene and model, statics, step choice, integration. Prints
@@ -23,7 +24,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 SCENE = ROOT / "runtime" / "scenes" / "l_pipe.toml"
 RESPONSE = """[numerics]
-integrator = "hht"
+integrator = "genalpha"
+tolerance = 1e-3
 
 [analysis.response]
 t_end = 50.0
@@ -51,17 +53,21 @@ model.set(u=a.u)
 y0 = an.start_state(model, q[model.free], a.perturb_tip)
 step = dynamics.step_for(scene.numerics, model, q[model.free], None)
 t.append(time.perf_counter())
-dynamics.simulate_with(scene.numerics, model, y0, a.t_end, step, record_from=a.record_from)
+r = dynamics.simulate_with(scene.numerics, model, y0, a.t_end, step, record_from=a.record_from)
+t.append(time.perf_counter())
+from ancfpipe.classify import classify_response
+classify_response(model, r.t, r.tip[:, 0], r.y, r.t_final)
 t.append(time.perf_counter())
 print(" ".join(f"{b - a:.4f}" for a, b in zip(t, t[1:])))
 """
 STAGE_NAMES = ("import ancfpipe.cli", "import scipy.linalg (first solve)",
                "scene, model, preflight", "statics to u = 8", "step choice (eigen analysis)",
-               "HHT integration 0..50")
+               "integration 0..50 (genalpha, tolerance 1e-3, both runs)",
+               "classification of the response (analyses.response)")
 
 
 def scene_text() -> str:
-    """The L-pipe scene with only the u = 8 response, by HHT."""
+    """The L-pipe scene with only the u = 8 response, generalized-alpha at tolerance 1e-3."""
     head = SCENE.read_text(encoding="utf-8").split("[analysis.")[0]
     return head + RESPONSE
 
@@ -80,7 +86,7 @@ def main() -> None:
     python = sys.executable
     cli = [python, "-m", "ancfpipe"]
     with tempfile.TemporaryDirectory(prefix="ancfpipe-bench-") as tmp:
-        scene = Path(tmp) / "u8_hht.toml"
+        scene = Path(tmp) / "u8_genalpha.toml"
         scene.write_text(scene_text(), encoding="utf-8")
         out = os.fspath(Path(tmp) / "out")
         run = [*cli, "run", os.fspath(scene), "--json", "-q", "-o", out]
@@ -91,7 +97,8 @@ def main() -> None:
             [python, "-c", STAGES, os.fspath(scene)], check=True, capture_output=True,
             text=True, timeout=600).stdout.split()] for _ in range(3)]
         stages = [min(column) for column in zip(*runs)]
-    print(f"## End to end: L-pipe u = 8, t_end = 50 (HHT), load {os.getloadavg()[0]:.1f}\n")
+    print(f"## End to end: L-pipe u = 8, t_end = 50 (generalized-alpha, tolerance 1e-3), "
+          f"load {os.getloadavg()[0]:.1f}\n")
     print("| run | wall time |\n|---|---|")
     print(f"| `ancfpipe run --json --no-plots` (whole process, best of 3) | {no_plots:.2f} s |")
     print(f"| `ancfpipe run --json` with plots (whole process, best of 3) | {plots:.2f} s |")
@@ -99,7 +106,7 @@ def main() -> None:
     print("\n| stage (in-process run, best of 3 per stage) | wall time |\n|---|---|")
     for name, seconds in zip(STAGE_NAMES, stages):
         print(f"| {name} | {seconds * 1e3:.0f} ms |")
-    print(f"| all but the integration | {sum(stages[:-1]) * 1e3:.0f} ms |")
+    print(f"| all but the integration | {(sum(stages) - stages[-2]) * 1e3:.0f} ms |")
 
 
 if __name__ == "__main__":
