@@ -1,0 +1,69 @@
+# SPDX-License-Identifier: MIT
+"""Fixed-step HHT without snapshots runs as _core.genalpha's HHT case with modified Newton
+(dynamics._hht_modified): the same records as FirstOrder.hht's full Newton, to the Newton
+tolerance."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ancfpipe import analyses as an
+from ancfpipe import dynamics, steady
+from ancfpipe.defaults import HHT_ALPHA
+from ancfpipe.scene import load_scene
+
+SCENES = Path(__file__).resolve().parents[2] / "runtime" / "scenes"
+
+
+@pytest.fixture(scope="module")
+def forced():
+    """The Fig. 8(a) model (u = 5, d0 = 0.001) at omega = 17.5, its equilibrium and start."""
+    scene = load_scene(SCENES / "fig8a_u5_d0001.toml")
+    model = an.build_model(scene)
+    q = an._equilibrium(scene, model, 5.0, None)[model.free]
+    model.set(u=5.0, omega=17.5)
+    return scene, model, q, steady.start_state(model, q, (0.0, 1e-3))
+
+
+@pytest.mark.parametrize("nsteps, rec, every", [(600, 0, 1), (601, 100, 50), (650, 50, 50),
+                                                (300, 400, 7)])
+def test_records_are_full_newton_hht_records(forced, nsteps, rec, every):
+    _, model, q, y0 = forced
+    h = 2 * math.pi / 17.5 / 180  # 180 steps per forcing period
+    fo = model.first_order()
+    watch = np.array([0, 1, model.n_free], dtype=np.intp)
+    tw, W, _, y, done, ok, its = fo.hht(y0, 0.0, h, nsteps, watch, every, 0, rec,
+                                        dynamics.BLOW_UP, HHT_ALPHA)
+    t2, W2, S2, y2, done2, ok2, its2 = dynamics._hht_modified(fo, y0, 0.0, h, nsteps, watch,
+                                                              every, rec, HHT_ALPHA)
+    assert ok and ok2 and done == done2 == nsteps and S2.shape[0] == 0
+    assert t2.shape == tw.shape and W2.shape == W.shape
+    np.testing.assert_allclose(t2, tw, rtol=0, atol=1e-12)
+    # Newton stops at an (estimated) error of 1e-10 in q per step, both; a rate then differs
+    # by up to 1e-10 gamma / (beta h) ~ 1e-7 (h = 2e-3): positions within 1e-8, rates 1e-6
+    np.testing.assert_allclose(W2[:, :2], W[:, :2], rtol=0, atol=1e-8)
+    np.testing.assert_allclose(W2[:, 2], W[:, 2], rtol=0, atol=1e-6)
+    n = model.n_free
+    np.testing.assert_allclose(y2[:n], y[:n], rtol=0, atol=1e-8)
+    np.testing.assert_allclose(y2[n:], y[n:], rtol=0, atol=1e-6)
+    assert its[0] <= its2[0] <= 1.5 * its[0]  # modified Newton: up to a third more iterations, each
+    # without a factorisation
+
+
+def test_stroboscopic_samples_unchanged(forced):
+    """A short stroboscopic run (2 transient periods, 10 samples) against FirstOrder.hht."""
+    scene, model, q, y0 = forced
+    new, _ = steady.stroboscopic(scene.numerics, model, y0, q, 2.0, 10, 1, 0)
+    step = dynamics.step_for(scene.numerics, model, q, None, 2 * math.pi / 17.5)
+    per = int(round(2 * math.pi / 17.5 / step.dt))
+    skip = math.ceil(2.0 / (2 * math.pi / 17.5) - 1e-9) * per
+    slots, _ = dynamics._tip_slots(model)
+    tw, W, *_ = model.first_order().hht(y0, 0.0, step.dt, skip + 10 * per,
+                                        np.array([slots[0]], dtype=np.intp), per, 0, skip,
+                                        dynamics.BLOW_UP, HHT_ALPHA)
+    old = W[:10, 0] - steady.tip_reference(model)[0]
+    assert new.shape == old.shape == (10,)
+    np.testing.assert_allclose(new, old, rtol=0, atol=1e-9)
+    assert np.ptp(old) > 1e-7  # the samples move (1e-6: the transient), 1000 times the tolerance
