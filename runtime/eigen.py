@@ -30,7 +30,8 @@ class Spectrum:
            eigenvalue (Re w = 0, overdamped or divergent), sorted by Re w then Im w.
         modes: (n_coords, len(w)) complex mode shapes in full coordinates (fixed ones 0),
            each normalised to unit largest displacement; None unless asked for.
-        lam: all eigenvalues lambda of the first-order system.
+        lam: all eigenvalues lambda of the first-order system (``spectrum(count=)``: the
+           lowest ones only).
     """
 
     w: np.ndarray
