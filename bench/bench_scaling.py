@@ -12,7 +12,8 @@ the equilibrium, Newton with the path-tangent predictor), one eigen analysis abo
 equilibrium (the lowest 6 modes, eigen.spectrum(count=6), and every eigenvalue, the dense
 solve: its "baseline"), and the u = 8 limit-cycle run at tolerance 1e-3 (integrators.integrate,
 t = 0..50, recorded 30..50, both runs of its error estimate). Times are process CPU time
-(best of several; robust on a shared machine), the runs once. The last row fits
+(best of several; robust on a shared machine), the runs once; one BLAS thread, as the
+command line runs. The last row fits
 cost ~ n_el^p over the meshes (least squares in log-log) for each column. Prints Markdown.
 Not a test.
 """
@@ -21,11 +22,14 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as ancfpipe/__init__.py, before NumPy
+
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_kernels import best_us, machine  # noqa: E402
@@ -120,8 +124,6 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--elements", type=int, nargs="+", default=[12, 24, 48, 96])
     args = ap.parse_args()
-    import os
-
     load = os.getloadavg()[0]
     rows = {n: measure(n) for n in args.elements}
     print(f"## Cost against the number of elements (L-pipe, u = {U:g})\n")
