@@ -339,13 +339,18 @@ def _hht_modified(rhs, y0: np.ndarray, t0: float, h: float, nsteps: int, watch: 
     or better per iteration (2 factorisations in a 14400-step sweep point instead of one per
     iteration: 2.5 times faster), to the same tolerance (remaining error of q estimated
     below 1e-10; the records then agree with FirstOrder.hht's to about 1e-10, absolute).
-    No snapshots (FirstOrder.hht keeps them)."""
+    No snapshots (FirstOrder.hht keeps them). Should modified Newton fail (its stopping
+    test needs a contraction below 0.99, which a correction stalled at round-off near the
+    tolerance does not show: the straight cantilever's first step at omega = 50.25), the
+    run is made by FirstOrder.hht, whose test is max |delta q| <= 1e-10."""
     from ._core import genalpha  # the module is imported already (rhs)
 
     coef = (0.0, -alpha, 0.5 - alpha, 0.25 * (1.0 - alpha) ** 2)
     r = genalpha(rhs, y0, t0, t0 + nsteps * h, h, *coef, watch, t0 + rec * h,
                  every * h if every > 0 else 0.0, atol=0.0, bound=BLOW_UP, modified=True,
                  newton_tol=1e-10)
+    if r["status"] == 1:  # Newton failed: the full-Newton loop, as before
+        return rhs.hht(y0, t0, h, nsteps, watch, every, 0, rec, BLOW_UP, alpha)
     count = -(-(nsteps - rec) // every) if every > 0 and nsteps > rec else 0
     ok = r["status"] == 0
     return (r["t"][:count], r["watched"][:count], np.zeros((0, rhs.nf * 2)), r["y"],

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from ancfpipe import analyses as an
-from ancfpipe import dynamics, steady
+from ancfpipe import _core, dynamics, steady
 from ancfpipe.defaults import HHT_ALPHA
 from ancfpipe.scene import load_scene
 
@@ -67,3 +67,25 @@ def test_stroboscopic_samples_unchanged(forced):
     assert new.shape == old.shape == (10,)
     np.testing.assert_allclose(new, old, rtol=0, atol=1e-9)
     assert np.ptp(old) > 1e-7  # the samples move (1e-6: the transient), 1000 times the tolerance
+
+
+def test_failed_modified_newton_falls_back_to_full_newton():
+    """The straight cantilever (Fig. 7a scene, u = 3.6) at omega = 50.25 from a 1e-3 tip
+    perturbation: modified Newton's stopping test fails on the first step (the correction
+    stalls at round-off near 1e-10 without contracting); the run is FirstOrder.hht's."""
+    scene = load_scene(SCENES / "fig7a_straight_u3p6.toml")
+    model = an.build_model(scene)
+    q = an._equilibrium(scene, model, 3.6, None)[model.free]
+    model.set(u=3.6, omega=50.25)
+    y0 = steady.start_state(model, q, (0.0, 1e-3))
+    h = dynamics.step_for(scene.numerics, model, q, None, 2 * math.pi / 50.25).dt
+    fo = model.first_order()
+    watch = np.array([0], dtype=np.intp)
+    a = -HHT_ALPHA
+    direct = _core.genalpha(fo, y0, 0.0, 200 * h, h, 0.0, a, 0.5 + a, 0.25 * (1 + a) ** 2,
+                            watch, 0.0, h, atol=0.0, modified=True, newton_tol=1e-10)
+    assert direct["status"] == 1 and direct["steps"] == 0  # the case the fallback is for
+    got = dynamics._hht_modified(fo, y0, 0.0, h, 200, watch, 1, 0, HHT_ALPHA)
+    ref = fo.hht(y0, 0.0, h, 200, watch, 1, 0, 0, dynamics.BLOW_UP, HHT_ALPHA)
+    assert got[5] and got[4] == 200
+    np.testing.assert_array_equal(got[1], ref[1])  # the same loop: identical records
