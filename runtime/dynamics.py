@@ -45,19 +45,44 @@ def rk4_step_limit(lam: np.ndarray) -> float:
     lam = lam[np.abs(lam) > 1e-12]
     stiff = lam[np.abs(lam) >= 0.05 * np.abs(lam).max()]
     h_max = np.inf
-    for z in stiff:
-        if z.real >= 0:
-            h_max = min(h_max, 2 * math.sqrt(2) / abs(z))
-            continue
-        lo, hi = 0.0, 3.0 / abs(z)
+    neutral = stiff[stiff.real >= 0]
+    if neutral.size:
+        h_max = 2 * math.sqrt(2) / float(np.abs(neutral).max())
+    z = stiff[stiff.real < 0]
+    if z.size:  # the same bisection for every z at once
+        lo, hi = np.zeros(z.size), 3.0 / np.abs(z)
         for _ in range(60):
             mid = 0.5 * (lo + hi)
-            if rk4_amplification(np.array(mid * z)) <= 1.0 + 1e-12:
-                lo = mid
-            else:
-                hi = mid
-        h_max = min(h_max, lo)
+            ok = rk4_amplification(mid * z) <= 1.0 + 1e-12
+            lo = np.where(ok, mid, lo)
+            hi = np.where(ok, hi, mid)
+        h_max = min(h_max, float(lo.min()))
     return float(h_max)
+
+
+def largest_magnitude(M: np.ndarray, C: np.ndarray, K: np.ndarray, iterations: int = 40
+                      ) -> float:
+    """An estimate of |lambda|max of the state matrix A = [[0, I], [-M^-1 K, -M^-1 C]]
+    (eq. 9) by power iteration from a fixed start: the geometric mean of the growth factors
+    ||A x|| / ||x|| over the last half of ``iterations`` (a single factor overshoots by orders
+    of magnitude, A being far from normal; the mean settles within a few per cent of
+    |lambda|max: the L-pipe, u = 0..8). It only names the RK4 limit in an implicit step's
+    note and StepChoice.rho."""
+    n = M.shape[0]
+    X = -np.linalg.solve(M, np.hstack([K, C]))
+    x = np.cos(np.arange(2 * n) * 1.3) + 0.1
+    x /= np.linalg.norm(x)
+    logs = []
+    for _ in range(iterations):
+        y = np.concatenate([x[n:], X @ x])
+        size = float(np.linalg.norm(y))
+        if not (size > 0.0 and math.isfinite(size)):
+            break
+        logs.append(math.log(size))
+        x = y / size
+    if not logs:
+        return 0.0
+    return math.exp(sum(logs[len(logs) // 2:]) / len(logs[len(logs) // 2:]))
 
 
 @dataclass(frozen=True)
@@ -84,17 +109,22 @@ def choose_step(model: Model, q_free: np.ndarray, dt: float | None = None,
     """Choose the step: RK4 at safety * dt_max (dt > dt_max refused); the implicit methods
     (HHT, generalized-alpha, Newmark) by accuracy, the same rule for all.
 
+    RK4 needs every eigenvalue (the dense eigen analysis, rk4_step_limit); the implicit
+    methods only the 4 lowest modes (eigen.spectrum(count=4)), with rho = |lambda|max
+    estimated (largest_magnitude) and dt_max = 2 sqrt(2) / rho reported as an estimate.
+
     Implicit: 2 pi / (steps_per_period * omega_fast), omega_fast the larger of the 4th lowest |w|
     and twice the forcing frequency. With ``period`` the step divides it exactly. ``u``:
     the flow velocity (default the model's current one; the model is left as it was).
     """
-    spec = spectrum(model, q_free, u=u)
-    lam = spec.lam
-    mag = np.abs(lam)
-    rho = float(mag.max())
-    low = float(mag[mag > 1e-9 * rho].min())
-    dt_max = rk4_step_limit(lam)
-    if integrator in IMPLICIT:
+    if integrator in IMPLICIT:  # only the lowest 4 modes set the step: no dense solve
+        spec = spectrum(model, q_free, u=u, count=4)
+        with model.at(u=u):
+            rho = max(largest_magnitude(*model.linearised(q_free)),
+                      float(np.abs(spec.lam).max()))
+        mag = np.abs(spec.lam)
+        low = float(mag[mag > 1e-9 * rho].min())
+        dt_max = 2 * math.sqrt(2) / rho  # about (the imaginary-axis limit)
         fast = float(np.sort(np.abs(spec.w))[min(3, spec.w.size - 1)])
         if period is not None:
             fast = max(fast, 2.0 * 2 * math.pi / period)
@@ -103,9 +133,15 @@ def choose_step(model: Model, q_free: np.ndarray, dt: float | None = None,
             step = period / math.ceil(period / step - 1e-9)
         name = {"hht": "HHT", "genalpha": "generalized-alpha", "newmark": "Newmark"}[integrator]
         note = (f"{name} step {step:.3g} ({2 * math.pi / (fast * step):.3g} steps per period of "
-                f"omega = {fast:.3g}; the RK4 limit would be {dt_max:.3g})")
+                f"omega = {fast:.3g}; the RK4 limit would be about {dt_max:.3g})")
         log.info(note)
         return StepChoice(step, math.inf, rho, rho / low, note)
+    spec = spectrum(model, q_free, u=u)
+    lam = spec.lam
+    mag = np.abs(lam)
+    rho = float(mag.max())
+    low = float(mag[mag > 1e-9 * rho].min())
+    dt_max = rk4_step_limit(lam)
     if integrator != "rk4":
         raise InputError("integrator", f"unknown integrator {integrator!r}",
                          f"use one of {', '.join(D.INTEGRATORS)}")
@@ -255,7 +291,10 @@ def _simulate(model: Model, y0, t_end, t0, dt, record_from, every, snap_every, p
     _check_record(model, nsteps, rec, every, snap_every, watch.size, h)
     try:
         rhs = model.first_order()
-        if integrator == "hht":
+        if integrator == "hht" and snap_every == 0:
+            tw, W, S, y, done, ok, its = _hht_modified(rhs, y0, t0, h, nsteps, watch, every,
+                                                       rec, hht_alpha)
+        elif integrator == "hht":
             tw, W, S, y, done, ok, its = rhs.hht(y0, t0, h, nsteps, watch, every, snap_every,
                                                   rec, BLOW_UP, hht_alpha)
         else:
@@ -290,6 +329,32 @@ def _simulate(model: Model, y0, t_end, t0, dt, record_from, every, snap_every, p
     work = {"steps": int(done), "rejected": 0,
             "newton": int(its[0]) if integrator == "hht" else 0}
     return Response(tw, tip, rate, snap_t, snaps, y, t0 + done * h, step, integrator, {}, work)
+
+
+def _hht_modified(rhs, y0: np.ndarray, t0: float, h: float, nsteps: int, watch: np.ndarray,
+                  every: int, rec: int, alpha: float) -> tuple:
+    """FirstOrder.hht's run and results (records y[watch] at steps rec, rec + every, ...
+    below nsteps) by _core.genalpha's HHT case (alpha_m = 0, alpha_f = -alpha) at the fixed
+    step h with modified Newton: the iteration matrix is kept while Newton contracts by 0.2
+    or better per iteration (2 factorisations in a 14400-step sweep point instead of one per
+    iteration: 2.5 times faster), to the same tolerance (remaining error of q estimated
+    below 1e-10; the records then agree with FirstOrder.hht's to about 1e-10, absolute).
+    No snapshots (FirstOrder.hht keeps them). Should modified Newton fail (its stopping
+    test needs a contraction below 0.99, which a correction stalled at round-off near the
+    tolerance does not show: the straight cantilever's first step at omega = 50.25), the
+    run is made by FirstOrder.hht, whose test is max |delta q| <= 1e-10."""
+    from ._core import genalpha  # the module is imported already (rhs)
+
+    coef = (0.0, -alpha, 0.5 - alpha, 0.25 * (1.0 - alpha) ** 2)
+    r = genalpha(rhs, y0, t0, t0 + nsteps * h, h, *coef, watch, t0 + rec * h,
+                 every * h if every > 0 else 0.0, atol=0.0, bound=BLOW_UP, modified=True,
+                 newton_tol=1e-10)
+    if r["status"] == 1:  # Newton failed: the full-Newton loop, as before
+        return rhs.hht(y0, t0, h, nsteps, watch, every, 0, rec, BLOW_UP, alpha)
+    count = -(-(nsteps - rec) // every) if every > 0 and nsteps > rec else 0
+    ok = r["status"] == 0
+    return (r["t"][:count], r["watched"][:count], np.zeros((0, rhs.nf * 2)), r["y"],
+            int(r["steps"]), ok, (int(r["newton"]), int(r["worst"])))
 
 
 def record_bytes(model: Model, nsteps: int, start: int, every: int, snap_every: int,
