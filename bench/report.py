@@ -486,7 +486,8 @@ def estimators_text(rep: "Report", figs: Figures, sp_est: list, tm_est: list) ->
     rep.add(f"""
 ## 2. The error estimators against the true error
 
-`ancfpipe.accuracy` (library functions, not yet wired into the analyses' summaries).
+`ancfpipe.accuracy`: the estimators behind the `error` entries of summary.json (the spatial
+ones and dt_half with `numerics.error_estimate` / `--error-estimate`).
 Spatial: the same computation on a second mesh with every segment's elements doubled, and
 Richardson with SPATIAL_ORDER = {acc.SPATIAL_ORDER:g}: the caller's error is estimated as
 |Q(n) - Q(2n)| x 4/3 (u_cr: plus the bisection tolerance). Temporal: step doubling, Richardson
@@ -1436,30 +1437,64 @@ def extreme_scenes() -> list[tuple[str, str]]:
     ]
 
 
+def _num(x) -> float | None:
+    """The largest number in an error field (a number or nested lists), None if it is a
+    sentence (not estimated) or missing."""
+    if isinstance(x, (int, float)) and not isinstance(x, bool):
+        return abs(float(x))
+    if isinstance(x, list):
+        vals = [v for v in (_num(y) for y in x) if v is not None]
+        return max(vals) if vals else None
+    return None
+
+
 def _digest(summary: dict) -> str:
-    """A short line of the results in a summary.json."""
+    """A short line of the results in a summary.json, each with the error its summary states
+    (+- the discretisation error where estimated, else the Newton or temporal one named)."""
     parts = []
     for name, s in summary.get("analyses", {}).items():
+        e = s.get("error") or {}
         if name == "static":
             tips = s.get("tip_displacement") or []
             if tips:
+                d = e.get("tip_discretisation")
+                d = _num(d[-1]) if isinstance(d, list) and d else None
+                err = (f" +- {fmt(d, 2)} (mesh)" if d is not None else
+                       f" +- {fmt(_num(e.get('tip_newton')), 2)} (Newton only)")
                 parts.append(f"static: tip displacement at u = {s['u'][-1]:g}: "
-                             f"[{tips[-1][0]:.4g}, {tips[-1][1]:.4g}]")
+                             f"[{tips[-1][0]:.4g}, {tips[-1][1]:.4g}]{err}")
         elif name == "stability":
-            parts.append(f"u_cr = {fmt(s.get('u_cr'), 5)} ({s.get('type')}, mode {s.get('mode')})")
+            d = _num(e.get("u_cr"))
+            err = (f" +- {fmt(d, 2)} (mesh)" if d is not None else
+                   f" +- {fmt(_num(e.get('u_cr_bisection')), 2)} (bisection only)"
+                   if s.get("u_cr") is not None else "")
+            parts.append(f"u_cr = {fmt(s.get('u_cr'), 5)}{err} ({s.get('type')}, "
+                         f"mode {s.get('mode')})")
         elif name == "modes":
             w = s.get("omega") or []
-            parts.append("modes: w = " + ", ".join(f"{a:.4g}{b:+.3g}i" for a, b in w[:3]))
+            d = _num(e.get("omega"))
+            parts.append("modes: w = " + ", ".join(f"{a:.4g}{b:+.3g}i" for a, b in w[:3])
+                         + (f" +- {fmt(d, 2)} (mesh)" if d is not None else ""))
         elif name == "response":
+            half = e.get("dt_half") if isinstance(e.get("dt_half"), dict) else {}
+            rng = _num(half.get("tip_x_range")) if half else None
+            rng = rng if rng is not None else _num(e.get("tip_x_range"))
+            horizon = e.get("horizon")
+            err = (f", range error {fmt(rng, 2)} (rel)" if rng is not None else
+                   f", frequency error {fmt(_num(e.get('frequency')), 2)} (rel, linearised)"
+                   if _num(e.get("frequency")) is not None else ", error not estimated")
+            if horizon is not None:
+                err += f", predictability horizon {fmt(horizon, 3)}"
+            cls = (s.get("classification") or {}).get("class")
             parts.append(f"response: tip X in [{fmt(s['tip_min'][0], 4)}, "
                          f"{fmt(s['tip_max'][0], 4)}], omega = {fmt(s.get('dominant_omega'), 4)}"
-                         f", dt = {fmt(s.get('dt'), 3)}")
-    if any("error" in s for s in summary.get("analyses", {}).values() if isinstance(s, dict)):
-        parts.append("error entries present")
+                         f", dt = {fmt(s.get('dt'), 3)}{err}"
+                         + (f", {cls}" if cls else ""))
     return "; ".join(parts)
 
 
 EXTREME_TIMEOUT = 300.0  # s per command-line run
+CHEAP_ONLY = ("96 elements (32 + 32 + 32)",)  # extreme cases run without --error-estimate
 
 
 def extreme_section(quick: bool, timeout: float = EXTREME_TIMEOUT) -> list:
@@ -1474,9 +1509,12 @@ def extreme_section(quick: bool, timeout: float = EXTREME_TIMEOUT) -> list:
             path.write_text(text, encoding="utf-8")
             log(f"extreme: {label}")
             t0 = time.perf_counter()
+            # every result with its error; the 96-element case with the cheap estimates only
+            # (its second mesh, 192 elements, would take minutes)
+            flag = [] if label in CHEAP_ONLY else ["--error-estimate"]
             try:
                 p = subprocess.run([str(exe), "run", str(path), "-o", str(Path(tmp) / f"out{k}"),
-                                    "--json", "-q"], capture_output=True, text=True,
+                                    "--json", "-q"] + flag, capture_output=True, text=True,
                                    timeout=timeout)
                 code, out, err = p.returncode, p.stdout, p.stderr
             except subprocess.TimeoutExpired as e:
@@ -1806,11 +1844,12 @@ def extreme_text(rep: "Report", rows: list) -> None:
 ## 5. Extreme cases through the command line
 
 Each case is a scene file written by the driver into a temporary folder (the paper's L-pipe, 4 +
-4 + 4 elements, beta = 0.5, Pi0 = 1e4, u = 5 unless said), run as `ancfpipe run SCENE --json -q`
-in a subprocess with a {EXTREME_TIMEOUT:g} s timeout. Exit 0: a result (digest of the summary); 1: a failed
-computation; 2: refused input; otherwise the last line of stderr. The error entries of issue 8
-item 1 are not wired into the summaries yet (another change), so no case states the error of
-its result here.
+4 + 4 elements, beta = 0.5, Pi0 = 1e4, u = 5 unless said), run as `ancfpipe run SCENE --json -q
+--error-estimate` (the 96-element case without the flag: its second mesh would take minutes)
+in a subprocess with a {EXTREME_TIMEOUT:g} s timeout. Exit 0: a result (digest of the summary,
+each number with the error its summary states: "mesh" a second mesh and Richardson, "rel" the
+relative temporal error of the tip-X range by step doubling); 1: a failed computation; 2:
+refused input; otherwise the last line of stderr.
 
 {table(["case", "exit", "result or message", "wall (s)", "NaN in output", "traceback"], body)}
 """)
