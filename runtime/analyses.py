@@ -530,6 +530,8 @@ def continuation(scene: Scene, model: Model, analysis, outdir: Path,
     from .errors import ComputationError
 
     a = analysis
+    if a.parameter == "omega":
+        return _forced_continuation(scene, model, a, outdir, progress, plot=plot)
     if not model.flow:  # no analysis of the scene at u != 0: the flow kernels are needed
         model = Model(model.pipe, model.supports, model.params, flow=True, base=model.base,
                       gauss_points=model.gauss_points)
@@ -566,6 +568,53 @@ def continuation(scene: Scene, model: Model, analysis, outdir: Path,
     mu = np.array([p.multipliers for p in pts])
     arrays = {"u": u, "period": np.array([p.period for p in pts]), "amplitude": amp,
               "stable": stable, "y0": np.array([p.y0 for p in pts]), "multipliers": mu}
+    return summary, arrays, pngs
+
+
+def _forced_continuation(scene: Scene, model: Model, a, outdir: Path,
+                         progress: Progress | None, *, plot: bool) -> Result:
+    """The forced period-1 response continued in omega (continuation.forced_branch): the
+    scene's excitation and u, from the equilibrium there. Summary: ``parameter``,
+    ``points`` (value, amplitude = tip-X half peak-to-peak, stable, max_modulus, kind),
+    ``bifurcations`` (located: value, kind, amplitude, the crossing ``multiplier`` and its
+    ``test`` distance from the unit circle, ``between`` the neighbours), ``stop_reason``,
+    ``steps_per_period``, ``u``, ``d0``. Arrays: ``omega``, ``amplitude``, ``stable``,
+    ``y0``, ``multipliers``. Plots: the branch and the multipliers of its first and last
+    points."""
+    from .continuation import forced_branch
+
+    u = scene.dimensionless().u  # needs_flow does not look at a continuation
+    if u != 0.0 and not model.flow:
+        model = Model(model.pipe, model.supports, model.params, flow=True, base=model.base,
+                      gauss_points=model.gauss_points)
+    q_eq = _equilibrium(scene, model, u, progress)[model.free]
+    model.set(u=u)
+    if progress is not None:
+        progress(f"continuation: the forced response in omega from {a.start:g} towards "
+                 f"{a.stop:g} (u = {u:g}, d0 = {model.params.d0:g})")
+    branch = forced_branch(model, q_eq, a.start, a.stop, a.step, max_points=a.max_points,
+                           transient=a.transient, progress=throttled(progress))
+    pts = branch.points
+    omega = np.array([p.p for p in pts])
+    amp = np.array([p.amplitude for p in pts])
+    stable = np.array([p.floquet["stable"] for p in pts])
+    summary = _json_ready({**branch.to_dict(), "u": u, "d0": model.params.d0})
+    pngs = []
+    if plot:
+        from . import plots_dynamics  # lazy: matplotlib only when plotting
+
+        pngs = [plots_dynamics.branch(
+                    outdir / "continuation.png", omega, amp, stable, branch.bifurcations,
+                    title=f"forced response, u = {u:g}, d0 = {model.params.d0:g}",
+                    xlabel=r"$\omega$"),
+                plots_dynamics.multipliers(
+                    outdir / "continuation_multipliers.png",
+                    [pts[0].multipliers, pts[-1].multipliers],
+                    [f"omega = {pts[0].p:.4g}", f"omega = {pts[-1].p:.4g}"],
+                    title="Floquet multipliers")]
+    arrays = {"omega": omega, "amplitude": amp, "stable": stable,
+              "y0": np.array([p.y0 for p in pts]),
+              "multipliers": np.array([p.multipliers for p in pts])}
     return summary, arrays, pngs
 
 

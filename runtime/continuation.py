@@ -30,7 +30,7 @@ import numpy as np
 from .dynamics import BLOW_UP, choose_step
 from .errors import ComputationError, InputError
 from .model import Model
-from .shooting import floquet, period_map
+from .shooting import UNIT_TOL, floquet, period_map
 from .statics import continuation as static_path
 
 DU = 1e-6  # central-difference step in u for dP/du
@@ -301,11 +301,13 @@ class MapBranch:
 
 
 def _signs(mu: np.ndarray) -> tuple[int, int, int]:
-    """(sign det(Phi - I), sign det(Phi + I), complex multipliers outside the circle)."""
+    """(sign det(Phi - I), sign det(Phi + I), complex multipliers on or outside the circle,
+    |mu| >= 1 - UNIT_TOL as in shooting.floquet: a conservative system's multipliers all
+    sit on the circle to round-off and must not count as crossings)."""
     real = mu[mu.imag == 0.0].real  # LAPACK returns real eigenvalues with exactly zero imag
     cplx = mu[mu.imag != 0.0]
     return (int(np.prod(np.sign(real - 1.0))), int(np.prod(np.sign(real + 1.0))),
-            int(np.count_nonzero(np.abs(cplx) > 1.0)))
+            int(np.count_nonzero(np.abs(cplx) >= 1.0 - UNIT_TOL)))
 
 
 def _test_value(mu: np.ndarray, kind: str) -> tuple[float, complex]:
@@ -422,7 +424,8 @@ def continue_map(pmap: PeriodMap, y0: np.ndarray, p0: float, p_stop: float, step
                  progress: Callable[[str], None] | None = None) -> MapBranch:
     """Follow the fixed points of ``pmap`` from (y0 near a fixed point, p0) towards p_stop.
 
-    Pseudo-arclength in (y, p), plain Euclidean norm, steps of at most ``step`` (halved on a
+    Pseudo-arclength in (y / sqrt(dim y), p) (the RMS of the state, so that ``step`` means
+    the same for any mesh), steps of at most ``step`` (halved on a
     Newton failure down to ``min_step``, default step / 64; grown by 1.5 after an easy
     point); folds are passed (the tangent turns back in p). Ends when p passes p_stop
     (the last point then lands on p_stop exactly), leaves ``p_bounds`` (default the
@@ -433,6 +436,15 @@ def continue_map(pmap: PeriodMap, y0: np.ndarray, p0: float, p_stop: float, step
     """
     y0 = np.asarray(y0, float)
     m = y0.size
+    wy = 1.0 / math.sqrt(m)  # arclength in (RMS of y, p): the size of the state doesn't matter
+    raw_map, raw_amplitude = pmap, amplitude
+
+    def pmap(z, p):
+        P, Phi, dp = raw_map(z / wy, p)
+        return P * wy, Phi, dp * wy
+
+    amplitude = None if raw_amplitude is None else (lambda z, p: raw_amplitude(z / wy, p))
+    y0 = y0 * wy
     direction = 1.0 if p_stop >= p0 else -1.0
     span = abs(p_stop - p0)
     lo, hi = p_bounds if p_bounds is not None else (min(p0, p_stop) - span,
@@ -449,7 +461,7 @@ def continue_map(pmap: PeriodMap, y0: np.ndarray, p0: float, p_stop: float, step
         mu = np.linalg.eigvals(Phi)
         mu = mu[np.argsort(-np.abs(mu))]
         amp = amplitude(X[:m], float(X[m])) if amplitude is not None else math.nan
-        return MapPoint(float(X[m]), X[:m].copy(), mu, floquet(mu, False), amp, it)
+        return MapPoint(float(X[m]), X[:m] / wy, mu, floquet(mu, False), amp, it)
 
     def say(p: MapPoint):
         if progress is not None:
@@ -583,8 +595,8 @@ def forced_branch(model: Model, q_eq: np.ndarray, omega_start: float, omega_stop
     from the state after ``transient`` (dimensionless time) when given. RK4 ``steps`` per
     period, fixed along the branch (default: the step of dynamics.choose_step at the
     longest period 2 pi / (omega_min / 1.25), so that the step stays below the stability
-    limit down to omega_min / 1.25). ``step``: the largest arclength step in (y, omega),
-    Euclidean. Amplitude: tip-X half peak-to-peak over a period.
+    limit down to omega_min / 1.25). ``step``: the largest arclength step in (RMS of y,
+    omega). Amplitude: tip-X half peak-to-peak over a period.
     """
     if not (model.base and model.params.d0 != 0.0):
         raise InputError("excitation.d0", "the forced-response branch needs a base excitation",

@@ -11,12 +11,18 @@ import numpy as np
 from .plot_common import PathLike, _new_figure, _save
 
 
+#: Marker per bifurcation kind on a branch plot.
+KIND_MARKERS = {"fold": ("v", "tab:red"), "period-doubling": ("D", "tab:purple"),
+                "neimark-sacker": ("*", "tab:green"), None: ("x", "tab:orange")}
+
+
 def branch(path: PathLike, u: np.ndarray, amplitude: np.ndarray, stable: np.ndarray,
            bifurcations: Sequence[dict] = (), hopf: float | None = None, title: str = "",
            *, xlabel: str = "$u$", ylabel: str = "tip-X amplitude", dpi: int = 150):
-    """A continued branch: solid where stable, dashed where unstable, a marker and label at
-    each bifurcation (``{"u": ..., "kind": ...}``, placed on the branch by interpolation)
-    and a square at the Hopf point (amplitude 0) if ``hopf`` is given."""
+    """A continued branch in its arclength order (it may fold back in the parameter ``u``,
+    e.g. omega): solid where stable, dashed where unstable, a marker per bifurcation kind
+    with a legend (each at its ``value`` (or ``u``) and ``amplitude`` if given, else placed
+    by interpolation) and a square at the Hopf point (amplitude 0) if ``hopf`` is given."""
     u, amplitude = np.asarray(u, float), np.asarray(amplitude, float)
     stable = np.asarray(stable, bool)
     fig = _new_figure(6.0, 4.0)
@@ -24,16 +30,22 @@ def branch(path: PathLike, u: np.ndarray, amplitude: np.ndarray, stable: np.ndar
     for i in range(u.size - 1):  # each segment in the style of its more unstable end
         solid = stable[i] and stable[i + 1]
         ax.plot(u[i:i + 2], amplitude[i:i + 2], "-" if solid else "--", color="k", lw=1.5)
-    ax.plot(u, amplitude, "o", color="k", ms=3)
+    ax.plot(u, amplitude, "o", color="k", ms=2)
     ax.plot([], [], "-", color="k", label="stable")
     ax.plot([], [], "--", color="k", label="unstable")
     if hopf is not None:
         ax.plot([hopf], [0.0], "s", color="tab:blue", label="Hopf")
+    shown = set()
     for b in bifurcations:
-        a = float(np.interp(b["u"], u, amplitude))
-        ax.plot([b["u"]], [a], "*", color="tab:red", ms=10)
-        ax.annotate(str(b.get("kind") or "change of stability"), (b["u"], a),
-                    textcoords="offset points", xytext=(5, 5), fontsize=8)
+        x = float(b.get("value", b.get("u")))
+        a = b.get("amplitude")
+        a = float(np.interp(x, np.sort(u), amplitude[np.argsort(u)])) if a is None else float(a)
+        kind = b.get("kind")
+        marker, colour = KIND_MARKERS.get(kind, KIND_MARKERS[None])
+        label = None if kind in shown else str(kind or "change of stability")
+        shown.add(kind)
+        ax.plot([x], [a], marker, color=colour, ms=8, label=label)
+        ax.annotate(f"{x:.4g}", (x, a), textcoords="offset points", xytext=(5, 5), fontsize=7)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title)

@@ -290,10 +290,36 @@ def _bifurcation(t: _Table, ctx: dict) -> BifurcationAnalysis:
     )
 
 
+_U_KEYS = ("u_max", "u_stop", "ds", "eps")
+_OMEGA_KEYS = ("start", "stop", "step", "transient")
+
+
 def _continuation(t: _Table, ctx: dict) -> ContinuationAnalysis:
-    if ctx["excitation"] is not None:
+    parameter = t.string("parameter", "u", ("u", "omega"))
+    forced = ctx["excitation"] is not None
+    other = _OMEGA_KEYS if parameter == "u" else _U_KEYS
+    wrong = next((k for k in other if t.has(k)), None)
+    if wrong is not None:
+        raise t.error(wrong, f"is a key of the {'omega' if parameter == 'u' else 'u'} "
+                      "continuation", f"remove it, or set parameter = "
+                      f"\"{'omega' if parameter == 'u' else 'u'}\"")
+    if parameter == "omega":
+        if not forced:
+            raise t.error("parameter", "continuing the forced response in omega needs an "
+                          "[excitation] table", "add [excitation] with d0, omega and direction")
+        start = t.number("start", gt=0.0)
+        stop = t.number("stop", gt=0.0, fix="give stop > 0, different from start")
+        if stop == start:
+            raise t.error("stop", f"equals start = {start:g}", "give stop != start")
+        step = t.number("step", gt=0.0)
+        return ContinuationAnalysis(u_max=0.0, u_stop=0.0, ds=0.0,
+                                    max_points=t.integer("max_points", 200, ge=2), eps=(),
+                                    parameter="omega", start=start, stop=stop, step=step,
+                                    transient=t.number("transient", 0.0, ge=0.0))
+    if forced:
         raise t.error("u_stop", "the limit-cycle continuation is of the unforced pipe",
-                      "remove [excitation] from this scene, or the [analysis.continuation]")
+                      "remove [excitation] from this scene, or set parameter = \"omega\" "
+                      "to continue the forced response")
     u_max = t.number("u_max", 12.0, gt=0.0)
     eps = t.numbers("eps", (0.2, 0.4, 0.6))
     if len(eps) < 2 or any(not e > 0 for e in eps):
@@ -313,7 +339,7 @@ _ANALYSIS_KEYS = {
     "bifurcation": (("parameter", "start", "stop", "step", "samples", "t_transient", "periods",
                      "t_record", "sampling", "warm_start", "record", "perturb_tip"),
                     _bifurcation),
-    "continuation": (("u_max", "u_stop", "ds", "max_points", "eps"), _continuation),
+    "continuation": (("parameter", "max_points") + _U_KEYS + _OMEGA_KEYS, _continuation),
 }
 
 

@@ -228,14 +228,21 @@ class BifurcationAnalysis:
 
 @dataclass(frozen=True)
 class ContinuationAnalysis:
-    """The flutter limit cycle continued in u from its Hopf point (continuation.py).
+    """A branch of periodic orbits followed by pseudo-arclength (continuation.py).
+
+    ``parameter = "u"``: the flutter limit cycle of the unforced pipe from its Hopf point;
+    ``"omega"``: the forced period-1 response of the scene's excitation in omega.
 
     Attributes:
-        u_max: The stability scan (0..u_max) that finds the Hopf point u_cr.
+        u_max: The stability scan (0..u_max) that finds the Hopf point u_cr (u only).
         u_stop: The branch is followed until u passes this (a point lands on it exactly).
         ds: Pseudo-arclength step (scaled unknowns: RMS of y0, T / T_cr and u).
         max_points: Most points on the branch (the first ones included).
         eps: Amplitudes along the critical eigenvector of the first cycles.
+        parameter: "u" or "omega".
+        start, stop: omega range of the forced branch (it starts at ``start``).
+        step: largest arclength step of the forced branch (Euclidean in (y0, omega)).
+        transient: time run from the equilibrium before the first shooting (omega only).
     """
 
     u_max: float
@@ -243,6 +250,11 @@ class ContinuationAnalysis:
     ds: float
     max_points: int
     eps: tuple[float, ...]
+    parameter: str = "u"
+    start: float | None = None
+    stop: float | None = None
+    step: float | None = None
+    transient: float = 0.0
 
 
 Analysis = Union[StaticAnalysis, ModesAnalysis, StabilityAnalysis, ResponseAnalysis,

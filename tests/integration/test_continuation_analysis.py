@@ -64,3 +64,75 @@ def test_refused_with_an_excitation():
         parse_scene(__import__("tomllib").loads(
             SCENE + '[excitation]\nd0 = 0.01\nomega = 17.5\n'))
     assert info.value.field.startswith("analysis.continuation")
+
+
+FORCED = """
+[geometry]
+heading = -90.0
+segments = [
+  { kind = "straight", length = 0.3333333333333333, elements = 1 },
+  { kind = "arc", radius = 0.21220659078919377, angle = 90.0, elements = 1 },
+  { kind = "straight", length = 0.3333333333333333, elements = 1 },
+]
+[parameters]
+beta = 0.5
+Pi0 = 1e4
+u = 5
+[excitation]
+d0 = 1e-4
+omega = 14.0
+[analysis.continuation]
+parameter = "omega"
+start = 14.0
+stop = 24.0
+step = 1.0
+"""
+
+
+def test_forced_branch_in_omega_from_a_scene(tmp_path):
+    """parameter = "omega" continues the scene's forced response: the same branch as
+    continuation.forced_branch called directly (amplitudes to 1e-12), from omega = 14 to
+    24 exactly, stable and without bifurcations at this weak forcing (the linear response:
+    tests/unit/test_forced_continuation.py); summary, arrays and both plots written."""
+    from ancfpipe.continuation import forced_branch
+    from ancfpipe.geometry import paper_l_pipe
+    from ancfpipe.model import Model, Parameters
+    from ancfpipe.statics import continuation as static_path
+    from ancfpipe.supports import Support
+
+    path = tmp_path / "forced.toml"
+    path.write_text(FORCED)
+    scene = ancfpipe.load(path)
+    res = scene.run(tmp_path / "out").continuation
+    s = res.summary
+    assert s["parameter"] == "omega" and s["stop_reason"] == "omega = 24 reached"
+    assert s["bifurcations"] == [] and all(p["stable"] for p in s["points"])
+    omega = res.arrays["omega"]
+    assert omega[0] == 14.0 and omega[-1] == pytest.approx(24.0, abs=1e-12)
+    m = Model(paper_l_pipe(1), (Support(0, "clamped"),),
+              Parameters(u=5.0, beta=0.5, Pi0=1e4, d0=1e-4, omega=14.0), flow=True, base=True)
+    q = static_path(m, [5.0]).q[0][m.free]
+    direct = forced_branch(m, q, 14.0, 24.0, 1.0)
+    assert np.allclose(res.amplitude, [p.amplitude for p in direct.points], rtol=1e-12)
+    assert sorted(p.name for p in res.files) == ["continuation.png",
+                                                 "continuation_multipliers.png"]
+
+
+@pytest.mark.parametrize("extra, key", [
+    ('u_stop = 8.0\n', "u_stop"),          # a key of the u continuation
+    ('step = 0.0\n', "step"),               # must be > 0
+])
+def test_forced_branch_keys_are_checked(extra, key):
+    text = FORCED.replace("step = 1.0\n", "") + extra
+    if key == "u_stop":
+        text += "step = 1.0\n"
+    with pytest.raises(InputError) as info:
+        parse_scene(__import__("tomllib").loads(text))
+    assert info.value.field == f"analysis.continuation.{key}"
+
+
+def test_forced_branch_needs_an_excitation():
+    text = FORCED.replace("[excitation]\nd0 = 1e-4\nomega = 14.0\n", "")
+    with pytest.raises(InputError) as info:
+        parse_scene(__import__("tomllib").loads(text))
+    assert info.value.field == "analysis.continuation.parameter"

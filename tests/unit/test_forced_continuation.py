@@ -74,7 +74,7 @@ def _harmonic_balance_fold(guess):
 def test_duffing_folds_are_located_and_agree_with_harmonic_balance():
     """From omega = 0.6 to 1.5 the branch goes up the hardening resonance, turns back at the
     upper fold (the jump-down point), runs unstable to the lower fold and on: two folds,
-    each located to a multiplier at +1 within 1e-9 (measured 5e-13 and 1.2e-10), the
+    each located to a multiplier at +1 within 1e-9 (measured 1e-14 and 1.2e-11), the
     unstable part between them. Against one-harmonic balance (independent of the RK4 map;
     it neglects the 3rd harmonic, of relative size a A^2 / (32 w^2) ~ 5e-3 at A = 1.8):
     omega within 5e-4 relative (measured 2.2e-4 and 4e-5), the amplitude within 1 %
