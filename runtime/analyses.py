@@ -411,14 +411,24 @@ def _response_error(error: dict) -> dict:
 
 def _sweep_settings(scene: Scene, model: Model, a: BifurcationAnalysis,
                     perturb: tuple[float, float]) -> dict:
-    """Everything that fixes a sweep's results, for its checkpoint key."""
+    """Everything that fixes a sweep's results, for its checkpoint key.
+
+    ``poincare_at`` (plots only) is left out, and ``lyapunov``/``lyapunov_time`` while the
+    exponent is off, so a sweep checkpointed before those keys existed keeps its key and
+    resumes (its points then carry no class: ``_point_classes`` classifies their samples).
+    """
     pipe = model.pipe
+    settings = asdict(a)
+    settings.pop("poincare_at", None)
+    if not a.lyapunov:
+        settings.pop("lyapunov", None)
+        settings.pop("lyapunov_time", None)
     return {
         "version": __version__,
         "nodes": pipe.nodes, "element_length": pipe.element_length, "curved": pipe.curved,
         "supports": [[s.node, s.kind] for s in model.supports],
         "params": asdict(model.params), "flow": model.flow, "base": model.base,
-        "gauss_points": model.gauss_points, "analysis": asdict(a),
+        "gauss_points": model.gauss_points, "analysis": settings,
         "numerics": asdict(scene.numerics), "perturb": list(perturb),
     }
 
@@ -459,7 +469,10 @@ def bifurcation(scene: Scene, model: Model, analysis: BifurcationAnalysis, outdi
         plot: write bifurcation.png (False: no picture, matplotlib not imported).
 
     Summary: ``parameter``, ``values``, ``samples`` (one list per value), ``record``,
-    ``sampling`` and ``checkpoints`` (the folder).
+    ``sampling``, ``checkpoints`` (the folder), ``classes`` (per value: ``value``,
+    ``class``, ``reason`` and the evidence in brief, ``source`` "computed" or
+    "checkpoint samples") and ``class_counts``. Plots: bifurcation.png coloured by class,
+    and bifurcation_poincare.png for the values of ``poincare_at``.
     """
     a = analysis
     perturb = _sweep_perturbation(scene, model) if perturb is None else tuple(perturb)
@@ -488,6 +501,9 @@ def bifurcation(scene: Scene, model: Model, analysis: BifurcationAnalysis, outdi
     except InputError as err:
         raise scene_error(err, scene) from None
     samples = [np.asarray(s, dtype=float) for s in result.samples]
+    model.set(u=u0, omega=scene.excitation.omega if scene.excitation else 0.0)
+    info = _point_classes(model, a, values, samples, result.info)
+    classes = [i["class"] for i in info]
     p = model.params
     fixed = [f"u = {p.u:g}"] if a.parameter == "omega" else []
     if model.base:
@@ -498,14 +514,89 @@ def bifurcation(scene: Scene, model: Model, analysis: BifurcationAnalysis, outdi
         outdir / "bifurcation.png", values, samples,
         xlabel=r"$\omega$" if a.parameter == "omega" else "$u$",
         ylabel=f"${a.record.upper()}_{{tip}}$ displacement ({a.sampling})",
-        title=", ".join(fixed) or "no excitation")] if plot else []
+        title=", ".join(fixed) or "no excitation", classes=classes)] if plot else []
+    if plot and a.poincare_at:
+        at = sorted({int(np.argmin(np.abs(values - v))) for v in a.poincare_at})
+        from . import plots_dynamics  # lazy: matplotlib only when plotting
+
+        pngs.append(plots_dynamics.poincare(
+            outdir / "bifurcation_poincare.png",
+            [(info[i].get("section") or {}).get("x", samples[i]) for i in at],
+            [(info[i].get("section") or {}).get("xdot") for i in at],
+            [f"{a.parameter} = {values[i]:g}: {classes[i]}" for i in at],
+            title=", ".join(fixed) or "no excitation"))
+    counts = {c: classes.count(c) for c in sorted(set(classes))}
+    if progress is not None:
+        progress("bifurcation: " + ", ".join(f"{c} {k}" for c, k in counts.items()))
     summary = {"parameter": a.parameter, "values": values.tolist(),
                "samples": [s.tolist() for s in samples], "record": a.record,
-               "sampling": a.sampling, "checkpoints": os.fspath(folder)}
+               "sampling": a.sampling, "checkpoints": os.fspath(folder),
+               "classes": [_json_ready(_brief(v, i)) for v, i in zip(values, info)],
+               "class_counts": counts}
     lengths = [s.size for s in samples]
     arrays = {"values": values, "samples_flat": np.concatenate(samples),
-              "samples_offsets": np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)}
+              "samples_offsets": np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64),
+              "classes": np.array(classes)}
     return summary, arrays, pngs
+
+
+def _point_classes(model: Model, a: BifurcationAnalysis, values: np.ndarray,
+                   samples: list[np.ndarray], info: list) -> list[dict]:
+    """The class of every sweep point: as computed by sweep_point, or, for a point loaded
+    from a checkpoint written without one, from its stored samples alone
+    (``source = "checkpoint samples"``; stroboscopic: classify_samples with the samples'
+    own spread as the scale; peaks: the recurrence of the alternate extrema)."""
+    from .classify import classify_samples, recurrence
+
+    out = []
+    for v, s, i in zip(values, samples, info):
+        if i is not None:
+            if (i["class"] == "unresolved" and not a.lyapunov
+                    and "Lyapunov" in i.get("reason", "")):
+                i["reason"] += " (set analysis.bifurcation.lyapunov = true)"
+            out.append(i)
+            continue
+        if a.sampling == "stroboscopic":
+            omega = float(v) if a.parameter == "omega" else model.params.omega
+            c = classify_samples(s, omega, a.periods, float(np.ptp(s)) if s.size else 0.0)
+        else:
+            c = _class_from_extrema(s, recurrence)
+        c["source"] = "checkpoint samples"
+        c["reason"] += ("; classified from the checkpoint's samples (written without a "
+                        "class: no spectrum of the motion or exponent)")
+        out.append(c)
+    return out
+
+
+def _class_from_extrema(s: np.ndarray, recurrence) -> dict:
+    """Class from the last extrema of a peak-sampled point (maxima and minima alternate)."""
+    if s.size <= 1:
+        return {"class": "static", "reason": "one sample: the motion died out"}
+    start = 0 if s.size < 2 or s[0] > s[1] else 1
+    tops = s[start::2]
+    tol = 1e-3 * max(float(np.ptp(s)), 1e-6)
+    n, errors = recurrence(tops, 8, tol)
+    if n is None:
+        return {"class": "unresolved", "reason": "the maxima do not recur up to period 8",
+                "poincare": {"clusters": None, "recurrence_error": errors}}
+    return {"class": f"period-{n}", "period": n, "reason": f"{n} cluster(s) of maxima",
+            "poincare": {"clusters": n, "spread": errors[n - 1]}}
+
+
+def _brief(value: float, info: dict) -> dict:
+    """A sweep point's class with its evidence in brief, for summary.json."""
+    out = {"value": float(value), "class": info["class"], "reason": info.get("reason", ""),
+           "source": info.get("source")}
+    pc = info.get("poincare") or {}
+    out["clusters"], out["spread"] = pc.get("clusters"), pc.get("spread")
+    sp = info.get("spectrum")
+    if sp:
+        out["lines"] = [round(float(f), 6) for f, _ in sp.get("lines", [])[:4]]
+        out["commensurate"] = sp.get("commensurate")
+    ly = info.get("lyapunov")
+    if ly:
+        out["exponent"], out["half_width"] = ly["exponents"][0], ly["half_width"][0]
+    return out
 
 
 # --------------------------------------------------------------------------- continuation

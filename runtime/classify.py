@@ -60,6 +60,9 @@ def spectral_lines(x: np.ndarray, dt: float, count: int = 6,
     win = np.hanning(x.size)
     X = np.abs(np.fft.rfft(x * win)) * 2 / win.sum()
     w = 2 * np.pi * np.fft.rfftfreq(x.size, dt)
+    if x.size % 2 == 0 and X.size > 2:  # the Nyquist bin: mirrored (a sequence alternating
+        X = np.r_[X, X[-2]]             # between two values, e.g. period-2 strobe samples)
+        w = np.r_[w, 2 * w[-1] - w[-2]]
     peaks = np.flatnonzero((X[1:-1] > X[:-2]) & (X[1:-1] >= X[2:])) + 1
     peaks = peaks[X[peaks] >= floor * X.max()] if peaks.size else peaks
     peaks = peaks[np.argsort(-X[peaks])][:count]
@@ -90,7 +93,7 @@ def commensurate(lines: list[tuple[float, float]], base: float, max_den: int,
 
 def classify(samples: np.ndarray, signal: np.ndarray, dt: float, omega: float | None,
              exponent: Exponents | None = None, max_period: int = 8,
-             recur: float = 1e-3) -> dict:
+             recur: float = 1e-3, scale: float | None = None) -> dict:
     """Class of a steady motion and its evidence (JSON-ready).
 
     Args:
@@ -98,13 +101,17 @@ def classify(samples: np.ndarray, signal: np.ndarray, dt: float, omega: float | 
         signal: the recorded coordinate at uniform steps dt (for the spectrum and the
             amplitude). omega: forcing frequency, None for an unforced system.
         exponent: the largest Lyapunov exponent with its interval (lyapunov.lyapunov).
+        scale: the motion's peak-to-peak when ``signal`` is not the motion itself (e.g. the
+            sample sequence, classify_samples): the tolerances are relative to it, and the
+            lines are taken only if the signal varies by more than the recurrence tolerance.
     """
     x = np.asarray(signal, float)
-    p2p = float(x.max() - x.min())
+    p2p = float(x.max() - x.min()) if scale is None else float(scale)
     evidence: dict = {"peak_to_peak": p2p}
     s = np.asarray(samples, float)
     res = 2 * math.pi / (x.size * dt)
-    lines = spectral_lines(x, dt) if p2p > STATIC_AMPLITUDE else []
+    floor = STATIC_AMPLITUDE if scale is None else recur * max(p2p, STATIC_AMPLITUDE)
+    lines = spectral_lines(x, dt) if float(x.max() - x.min()) > floor else []
     base = omega if omega else (min(f for f, _ in lines) if lines else None)
     comm, _ = commensurate(lines, base, max_period, res) if lines else (True, [])
     evidence["spectrum"] = {"lines": [[f, a] for f, a in lines], "resolution": res,
@@ -147,6 +154,30 @@ def classify(samples: np.ndarray, signal: np.ndarray, dt: float, omega: float | 
         hint = ("zero exponent with commensurate lines: a period above max_period or a "
                 "slow drift; raise max_period or record longer")
     return {"class": "unresolved", "reason": hint, **evidence}
+
+
+def classify_samples(samples: np.ndarray, omega: float, periods: int, scale: float,
+                     exponent: Exponents | None = None, max_period: int = 8,
+                     recur: float = 1e-3) -> dict:
+    """Class of a forced motion from its stroboscopic samples alone (a sweep point).
+
+    ``samples``: once every ``periods`` forcing periods; ``scale``: the motion's tip
+    peak-to-peak (of a short record; the recurrence tolerance is ``recur`` of it). The
+    spectrum is that of the sample sequence (spacing ``periods`` 2 pi / omega): every line of
+    a period-n motion then sits on a multiple of omega / (n periods), aliased into
+    [0, omega / (2 periods)], so the commensurability test is the same as for a record;
+    resolution omega / (periods N) for N samples. Periods are counted in samples, times
+    ``periods`` in the class (period-n means n ``periods``-period strides).
+    """
+    s = np.asarray(samples, float)
+    base = omega / periods
+    verdict = classify(s, s, 2 * math.pi / base, base, exponent, max_period, recur, scale)
+    if periods > 1 and verdict.get("period"):
+        n = verdict["period"] * periods
+        verdict.update({"class": f"period-{n}", "period": n})
+        verdict["reason"] += f" (sampled every {periods} forcing periods)"
+    verdict["spectrum"]["of"] = "the sample sequence"
+    return verdict
 
 
 def steady_motion(model: Model, y0: np.ndarray, transient: float, record: float,

@@ -292,6 +292,19 @@ def frequencies_vs_u(
     return _save(fig, path, dpi)
 
 
+#: Colour per motion class in a classified bifurcation diagram (classify.py's classes).
+CLASS_COLOURS = {"static": "0.45", "period-1": "black", "period-2": "tab:blue",
+                 "period-3": "tab:cyan", "period-4": "tab:purple",
+                 "quasi-periodic": "tab:green", "chaotic": "tab:red",
+                 "unresolved": "tab:orange"}
+_OTHER_PERIOD = "tab:brown"  # period-5 .. period-8
+
+
+def class_colour(name: str) -> str:
+    """The colour of a motion class (period-5 and beyond share one)."""
+    return CLASS_COLOURS.get(name, _OTHER_PERIOD if name.startswith("period-") else "tab:pink")
+
+
 def bifurcation(
     path: PathLike,
     values: np.ndarray,
@@ -300,10 +313,12 @@ def bifurcation(
     ylabel: str = "$X_{tip}$",
     title: str = "",
     *,
+    classes: Sequence[str] | None = None,
     markersize: float = 1.5,
     dpi: int = 150,
 ) -> Path:
-    """Bifurcation diagram: every sample of each parameter value as a small black dot.
+    """Bifurcation diagram: every sample of each parameter value as a small dot, black, or
+    coloured by the class of its motion (``classes``, one per value) with a legend.
 
     Used for the paper's Figs. 6, 7, 8, 11, 12, 14 (e.g. Poincare samples or extrema of the
     tip displacement versus u, beta or the excitation amplitude).
@@ -315,24 +330,35 @@ def bifurcation(
         xlabel: Parameter label.
         ylabel: Sample label.
         title: Axes title.
+        classes: The class of each value (classify.py), or None for black dots.
         markersize: Dot size in points.
     """
     vals = np.asarray(values, dtype=float).ravel()
     if vals.size != len(samples):
         raise ValueError("samples must have one array per value")
+    if classes is not None and len(classes) != vals.size:
+        raise ValueError("classes must have one entry per value")
     ys = [np.asarray(s, dtype=float).ravel() for s in samples]
     xs = [np.full(y.size, v) for v, y in zip(vals, ys)]
-    x = np.concatenate(xs) if xs else np.empty(0)
-    y = np.concatenate(ys) if ys else np.empty(0)
-    keep = np.isfinite(x) & np.isfinite(y)
     fig = _new_figure(6.0, 4.5)
     ax = fig.add_subplot()
-    ax.plot(x[keep], y[keep], ls="none", marker=".", ms=markersize, mew=0, color="black")
+    groups = ({None: range(vals.size)} if classes is None else
+              {c: [i for i in range(vals.size) if classes[i] == c] for c in dict.fromkeys(classes)})
+    for name, index in groups.items():
+        x = np.concatenate([xs[i] for i in index]) if index else np.empty(0)
+        y = np.concatenate([ys[i] for i in index]) if index else np.empty(0)
+        keep = np.isfinite(x) & np.isfinite(y)
+        colour = "black" if name is None else class_colour(name)
+        ax.plot(x[keep], y[keep], ls="none", marker=".", ms=markersize, mew=0, color=colour,
+                label=None if name is None else f"{name} ({len(index)})")
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     if title:
         ax.set_title(title)
     ax.grid(True, lw=0.3, alpha=0.5)
+    if classes is not None and vals.size:
+        ax.legend(loc="best", fontsize=7, markerscale=6, title="class (values)",
+                  title_fontsize=7)
     return _save(fig, path, dpi)
 
 

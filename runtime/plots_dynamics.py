@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: MIT
-"""Pictures of periodic orbits: a continued branch (amplitude versus parameter) and Floquet
-multipliers on the unit circle. Amplitudes are dimensionless (lengths / L)."""
+"""Pictures of steady motions: a continued branch (amplitude versus parameter), Floquet
+multipliers on the unit circle, Poincare maps and the convergence of a Lyapunov exponent.
+Amplitudes are dimensionless (lengths / L), time tau of eq. (4)."""
 
 from __future__ import annotations
 
@@ -71,4 +72,45 @@ def multipliers(path: PathLike, mu: Sequence[np.ndarray], labels: Sequence[str],
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
+    return _save(fig, path, dpi)
+
+
+def poincare(path: PathLike, x: Sequence[np.ndarray], xdot: Sequence[np.ndarray | None],
+             labels: Sequence[str], title: str = "", *, dpi: int = 150):
+    """Poincare maps: the strobe samples (tip X, tip X rate), one colour per motion; a
+    motion without rates is drawn at X against the next sample X (a return map)."""
+    fig = _new_figure(5.5, 4.5)
+    ax = fig.add_subplot()
+    rates = all(d is not None for d in xdot)
+    for xs, ds, label in zip(x, xdot, labels):
+        xs = np.asarray(xs, float)
+        if rates:
+            ax.plot(xs, np.asarray(ds, float), "o", ms=3, label=label)
+        else:
+            ax.plot(xs[:-1], xs[1:], "o", ms=3, label=label)
+    ax.set_xlabel("$X_{tip}$ displacement" if rates else "$X_n$")
+    ax.set_ylabel(r"$\dot X_{tip}$" if rates else "$X_{n+1}$")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=7)
+    return _save(fig, path, dpi)
+
+
+def exponent_convergence(path: PathLike, runs: Sequence[tuple[np.ndarray, np.ndarray, float,
+                                                               float]],
+                         labels: Sequence[str], title: str = "", *, dpi: int = 150):
+    """The running estimate of the largest Lyapunov exponent against time, one curve per
+    run ``(times, running, value, half_width)`` (lyapunov.Exponents), with its final value
+    and confidence interval as a band; zero marked."""
+    fig = _new_figure(6.0, 4.0)
+    ax = fig.add_subplot()
+    for (t, run, value, half), label in zip(runs, labels):
+        line, = ax.plot(t, run, lw=1.2, label=f"{label}: {value:.3g} +- {half:.2g}")
+        ax.axhspan(value - half, value + half, color=line.get_color(), alpha=0.15)
+    ax.axhline(0.0, color="0.4", lw=0.8)
+    ax.set_xlabel(r"$\tau$")
+    ax.set_ylabel("largest exponent (running)")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=7)
     return _save(fig, path, dpi)

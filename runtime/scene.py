@@ -287,7 +287,24 @@ def _bifurcation(t: _Table, ctx: dict) -> BifurcationAnalysis:
         warm_start=t.boolean("warm_start", True),
         record=t.string("record", "x", ("x", "y")),
         perturb_tip=t.pair("perturb_tip", None),
+        lyapunov=t.boolean("lyapunov", False),
+        lyapunov_time=t.number("lyapunov_time", 30.0, gt=0.0),
+        poincare_at=_sweep_values_at(t, "poincare_at", start, stop, sampling),
     )
+
+
+def _sweep_values_at(t: _Table, key: str, start: float, stop: float,
+                     sampling: str) -> tuple[float, ...]:
+    """Parameter values within [start, stop] (each plotted at the nearest swept value)."""
+    values = t.numbers(key, ())
+    bad = [v for v in values if not start <= v <= stop]
+    if bad:
+        raise t.error(key, f"{bad[0]:g} is outside the sweep {start:g} .. {stop:g}",
+                      "give values between start and stop")
+    if values and sampling != "stroboscopic":
+        raise t.error(key, "a Poincare map needs stroboscopic sampling",
+                      "remove poincare_at, or use sampling = \"stroboscopic\"")
+    return values
 
 
 _U_KEYS = ("u_max", "u_stop", "ds", "eps")
@@ -337,7 +354,8 @@ _ANALYSIS_KEYS = {
     "response": (("t_end", "record_from", "perturb_tip", "u", "dt", "output_every", "lyapunov",
                   "lyapunov_time"), _response),
     "bifurcation": (("parameter", "start", "stop", "step", "samples", "t_transient", "periods",
-                     "t_record", "sampling", "warm_start", "record", "perturb_tip"),
+                     "t_record", "sampling", "warm_start", "record", "perturb_tip", "lyapunov",
+                     "lyapunov_time", "poincare_at"),
                     _bifurcation),
     "continuation": (("parameter", "max_points") + _U_KEYS + _OMEGA_KEYS, _continuation),
 }

@@ -202,6 +202,9 @@ class BifurcationAnalysis:
         record: Tip coordinate sampled, "x" or "y".
         perturb_tip: Initial tip displacement (dx, dy) of a cold start, or None: the
             response's perturb_tip if the scene has one, else (0, 0.001).
+        lyapunov: Also compute the largest Lyapunov exponent at every value (classify).
+        lyapunov_time: Its averaging time (dimensionless).
+        poincare_at: Values whose Poincare map (tip X vs X rate at the strobe) is plotted.
     """
 
     parameter: str
@@ -216,6 +219,9 @@ class BifurcationAnalysis:
     warm_start: bool
     record: str
     perturb_tip: tuple[float, float] | None = None
+    lyapunov: bool = False
+    lyapunov_time: float = 30.0
+    poincare_at: tuple[float, ...] = ()
 
     def values(self) -> np.ndarray:
         """Return the swept values start, start + step, ..., ending exactly at stop.

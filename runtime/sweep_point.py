@@ -7,12 +7,14 @@ small picklable description it receives (the Model is rebuilt in the worker, nev
 
 from __future__ import annotations
 
+import math
 import threading
 from dataclasses import dataclass
 
 import numpy as np
 
 from . import steady
+from .dynamics import simulate_with
 from .defaults import Numerics
 from .model import Model, Parameters
 from .scene import BifurcationAnalysis
@@ -53,7 +55,7 @@ def worker_model(spec: PointSpec) -> Model:
 
 
 def sweep_point(spec: PointSpec, value: float, warm: np.ndarray | None
-                ) -> tuple[np.ndarray, np.ndarray]:
+                ) -> tuple[np.ndarray, np.ndarray, dict]:
     """One value of a bifurcation sweep (the task given to sweeps.run_sweep).
 
     Equilibrium: an omega sweep uses ``spec.q_eq`` (the scene's u); a u sweep continues the
@@ -62,9 +64,13 @@ def sweep_point(spec: PointSpec, value: float, warm: np.ndarray | None
     (and always without excitation) the tip is displaced by ``perturb`` from the equilibrium,
     with zero rates. Sampling: ``steady.stroboscopic`` or ``steady.peaks``.
 
+    Classification (``point_class``): the class of the sampled motion and its evidence,
+    with the largest Lyapunov exponent from the final state when the analysis asks for it.
+
     Returns:
-        (samples: tip coordinate minus the reference tip's, state [|u|, q_eq, y_final]) with
-        q_eq the equilibrium's and y_final = [q, qd] the final free coordinates.
+        (samples: tip coordinate minus the reference tip's, state [|u|, q_eq, y_final],
+        info: the class dict, JSON-ready) with q_eq the equilibrium's and y_final = [q, qd]
+        the final free coordinates.
     """
     a, num = spec.analysis, spec.numerics
     model = worker_model(spec)
@@ -91,7 +97,36 @@ def sweep_point(spec: PointSpec, value: float, warm: np.ndarray | None
                                          a.periods, c)
     else:
         samples, r = steady.peaks(num, model, y0, q_eq, a.t_transient, a.t_record, a.samples, c)
-    return samples, np.concatenate([[mag], q_eq, r.y])
+    info = point_class(spec, model, samples, r, c)
+    return samples, np.concatenate([[mag], q_eq, r.y]), info
+
+
+def point_class(spec: PointSpec, model: Model, samples: np.ndarray, r, c: int) -> dict:
+    """classify.classify_samples of a stroboscopic point (the motion's peak-to-peak from two
+    more forcing periods recorded at every step, which also give the tip rate for the
+    Poincare map) or classify.classify_response of a peak-sampled record; the exponent over
+    ``lyapunov_time`` from the final state when ``analysis.lyapunov``."""
+    from .classify import classify_response, classify_samples  # lazy: scipy.stats
+    from .lyapunov import lyapunov
+
+    a = spec.analysis
+    ref = steady.tip_reference(model)[c]
+    lyap_time = a.lyapunov_time if a.lyapunov else None
+    if a.sampling == "stroboscopic":
+        T = 2 * math.pi / model.params.omega
+        tail = simulate_with(spec.numerics, model, r.y, r.t_final + 2 * T, r.step,
+                                    t0=r.t_final, record_from=r.t_final, period=T)
+        x = tail.tip[:, c] - ref
+        scale = max(float(x.max() - x.min()), float(np.ptp(samples)))
+        exponent = (lyapunov(model, r.y, lyap_time, t0=r.t_final)[0]
+                    if lyap_time else None)
+        info = classify_samples(samples, model.params.omega, a.periods, scale, exponent)
+        info["section"] = {"x": [float(v) for v in samples],
+                           "xdot": [float(v) for v in r.tip_rate[:samples.size, c]]}
+    else:
+        info = classify_response(model, r.t, r.tip[:, c] - ref, r.y, r.t_final, lyap_time)
+    info["source"] = "computed"
+    return info
 
 
 def sweep_cost(a: BifurcationAnalysis, values: np.ndarray) -> np.ndarray:

@@ -29,9 +29,10 @@ __all__ = ["SweepResult", "run_sweep", "sweep_key"]
 
 PathLike = str | os.PathLike
 State = np.ndarray | None
-Task = Callable[[float, State], tuple[np.ndarray, State]]
+Task = Callable[[float, State], tuple]  # (samples, state) or (samples, state, info)
 Progress = Callable[[int, int], None]
-PointResult = tuple[int, np.ndarray, State]
+Info = dict | None  # a JSON-ready dict a task may return per point (e.g. its class)
+PointResult = tuple[int, np.ndarray, State, Info]
 
 MANIFEST = "manifest.json"
 MANIFEST_FORMAT = "ancfpipe-sweep/1"
@@ -63,11 +64,14 @@ class SweepResult:
         values: Parameter values (n,).
         samples: One 1-D sample array per value (ragged).
         states: The state returned by the task per value (array or None).
+        info: The JSON-ready dict returned by the task per value (None: the task returned
+            none, or the point was loaded from a checkpoint written without one).
     """
 
     values: np.ndarray
     samples: list[np.ndarray]
     states: list[State] = field(default_factory=list)
+    info: list[Info] = field(default_factory=list)
 
     def save(self, path: PathLike) -> Path:
         """Write the result atomically to an .npz (samples as a flat array plus offsets).
@@ -87,6 +91,9 @@ class SweepResult:
         for i, state in enumerate(self.states):
             if state is not None:
                 arrays[f"state_{i:06d}"] = np.asarray(state)
+        for i, info in enumerate(self.info):
+            if info is not None:
+                arrays[f"info_{i:06d}"] = _info_array(info)
         target = Path(path)
         target.parent.mkdir(parents=True, exist_ok=True)
         _save_npz(target, arrays)
@@ -104,7 +111,18 @@ class SweepResult:
                 data[f"state_{i:06d}"] if f"state_{i:06d}" in names else None
                 for i in range(values.size)
             ]
-        return cls(values=values, samples=samples, states=states)
+            info = [_info_dict(data[f"info_{i:06d}"]) if f"info_{i:06d}" in names else None
+                    for i in range(values.size)]
+        return cls(values=values, samples=samples, states=states, info=info)
+
+
+def _info_array(info: dict) -> np.ndarray:
+    """A point's info as a 0-d unicode array (npz without pickles)."""
+    return np.array(json.dumps(info, default=_jsonable, allow_nan=True))
+
+
+def _info_dict(array: np.ndarray) -> dict:
+    return json.loads(str(array))
 
 
 def _concatenate(samples: Sequence[np.ndarray]) -> np.ndarray:
@@ -188,20 +206,23 @@ def _finished_files(checkpoint_dir: Path) -> dict[int, Path]:
     return found
 
 
-def _load_point(path: Path, value: float) -> tuple[np.ndarray, State] | None:
-    """(samples, state) of a checkpoint whose stored value equals ``value``, else None."""
+def _load_point(path: Path, value: float) -> tuple[np.ndarray, State, Info] | None:
+    """(samples, state, info) of a checkpoint whose stored value equals ``value``, else
+    None; info None for a checkpoint written without one."""
     try:
         with np.load(path, allow_pickle=False) as data:
             if float(data["value"]) != value:
                 return None
             state = data["state"] if "state" in data.files else None
-            return data["samples"], state
+            info = _info_dict(data["info"]) if "info" in data.files else None
+            return data["samples"], state, info
     except Exception as err:  # noqa: BLE001 - any unreadable file is simply recomputed
         warnings.warn(f"ignoring unreadable checkpoint {path}: {err}", stacklevel=3)
         return None
 
 
-def _load_finished(checkpoint_dir: Path, values: np.ndarray) -> dict[int, tuple[np.ndarray, State]]:
+def _load_finished(checkpoint_dir: Path, values: np.ndarray
+                   ) -> dict[int, tuple[np.ndarray, State, Info]]:
     done = {}
     for index, path in _finished_files(checkpoint_dir).items():
         if index < values.size:
@@ -211,29 +232,37 @@ def _load_finished(checkpoint_dir: Path, values: np.ndarray) -> dict[int, tuple[
     return done
 
 
-def _write_point(checkpoint_dir: Path, index: int, value: float, samples, state) -> None:
+def _write_point(checkpoint_dir: Path, index: int, value: float, samples, state,
+                 info: Info = None) -> None:
     arrays = {"value": np.float64(value), "samples": samples}
     if state is not None:
         arrays["state"] = state
+    if info is not None:
+        arrays["info"] = _info_array(info)
     _save_npz(_point_path(checkpoint_dir, index), arrays)
 
 
 # --------------------------------------------------------------------------- chunk job
 
 
-def _call_task(task: Task, index: int, value: float, warm: State) -> tuple[np.ndarray, State]:
+def _call_task(task: Task, index: int, value: float, warm: State
+               ) -> tuple[np.ndarray, State, Info]:
     try:
         out = task(value, warm)
     except Exception as err:
         if hasattr(err, "add_note"):  # Python >= 3.11
             err.add_note(f"in sweep point {index} (value={value!r})")
         raise
-    if not isinstance(out, tuple) or len(out) != 2:
-        raise TypeError(f"task must return (samples, state), got {type(out).__name__}")
+    if not isinstance(out, tuple) or len(out) not in (2, 3):
+        raise TypeError("task must return (samples, state) or (samples, state, info), got "
+                        f"{type(out).__name__}")
     samples = np.atleast_1d(np.asarray(out[0]))
     if samples.ndim != 1:
         raise ValueError(f"task samples must be 1-D, got shape {samples.shape} at point {index}")
-    return samples, None if out[1] is None else np.asarray(out[1])
+    info = out[2] if len(out) == 3 else None
+    if info is not None and not isinstance(info, dict):
+        raise TypeError(f"task info must be a dict or None, got {type(info).__name__}")
+    return samples, None if out[1] is None else np.asarray(out[1]), info
 
 
 def _run_chunk(
@@ -259,10 +288,10 @@ def _run_chunk(
         if stop_file is not None and os.path.exists(stop_file):
             break
         warm = states.get(index - 1) if warm_start and index > start else None
-        samples, state = _call_task(task, index, value, warm)
-        _write_point(folder, index, value, samples, state)
+        samples, state, info = _call_task(task, index, value, warm)
+        _write_point(folder, index, value, samples, state, info)
         states[index] = state
-        results.append((index, samples, state))
+        results.append((index, samples, state, info))
         if on_point is not None:
             on_point()
     return results
@@ -285,7 +314,7 @@ def _blocks(n: int, n_chunks: int, cost: np.ndarray | None) -> list[np.ndarray]:
 
 
 def _plan_chunks(
-    values: np.ndarray, n_chunks: int, done: Mapping[int, tuple[np.ndarray, State]],
+    values: np.ndarray, n_chunks: int, done: Mapping[int, tuple[np.ndarray, State, Info]],
     cost: np.ndarray | None = None,
 ) -> list[_Chunk]:
     """Contiguous chunks that still have work, with the checkpointed warm states they need."""
@@ -434,8 +463,10 @@ def run_sweep(
 
     Args:
         values: 1-D array of parameter values (finite floats).
-        task: ``task(value, warm) -> (samples, state)``: ``samples`` a 1-D array, ``state``
-            a numeric array or None; ``warm`` is the state of the previous point of the same
+        task: ``task(value, warm) -> (samples, state)`` or ``(samples, state, info)``:
+            ``samples`` a 1-D array, ``state`` a numeric array or None, ``info`` a
+            JSON-ready dict (stored in the point's checkpoint as ``info``, JSON text; a
+            checkpoint without it loads with info None); ``warm`` is the state of the previous point of the same
             chunk, or None at a chunk start or with ``warm_start=False``. For process pools
             it must be picklable: a module-level function or a functools.partial of one.
         checkpoint_dir: Folder of this sweep's checkpoints (created if missing). It must
@@ -495,12 +526,13 @@ def run_sweep(
             fresh = _run_in_process(task, folder, chunks, warm_start, reporter)
         else:
             fresh = _run_with_executor(task, folder, chunks, warm_start, executor, reporter)
-    for index, samples, state in fresh:
-        done[index] = (samples, state)
+    for index, samples, state, info in fresh:
+        done[index] = (samples, state, info)
     return SweepResult(
         values=vals,
         samples=[done[i][0] for i in range(vals.size)],
         states=[done[i][1] for i in range(vals.size)],
+        info=[done[i][2] for i in range(vals.size)],
     )
 
 

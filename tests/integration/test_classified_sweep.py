@@ -1,0 +1,119 @@
+# SPDX-License-Identifier: MIT
+"""Every point of a bifurcation sweep classified (sweep_point.point_class): the coarse
+L-pipe (1 + 1 + 1 elements) at u = 5, d0 = 0.05, four omegas, each class with its evidence;
+checkpoints keep the class, and checkpoints written without one are classified from their
+samples on resume."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import ancfpipe
+from ancfpipe.analyses import _sweep_settings
+
+SCENE = """
+[geometry]
+heading = -90.0
+segments = [
+  { kind = "straight", length = 0.3333333333333333, elements = 1 },
+  { kind = "arc", radius = 0.21220659078919377, angle = 90.0, elements = 1 },
+  { kind = "straight", length = 0.3333333333333333, elements = 1 },
+]
+[parameters]
+beta = 0.5
+Pi0 = 1e4
+u = 5
+[excitation]
+d0 = 0.05
+omega = 20.0
+[analysis.bifurcation]
+parameter = "omega"
+start = 20.0
+stop = 80.0
+step = 25.0
+t_transient = 50.0
+samples = 40
+"""
+
+
+def _run(tmp_path, extra=""):
+    path = tmp_path / "sweep.toml"
+    path.write_text(SCENE + extra)
+    scene = ancfpipe.load(path)
+    return scene, scene.run(tmp_path / "out").bifurcation
+
+
+def test_every_point_is_classified_with_its_evidence(tmp_path):
+    """omega = 20, 45, 70, 80 (the last value is stop): period-1 (one Poincare cluster, spread
+    below 1e-9 of the motion), period-2 (two clusters; the sample sequence's line at
+    omega / 2 = 22.5 within its resolution omega / 40), period-1, chaotic (no recurrence up
+    to 8, incommensurate lines, exponent 5.2 +- 0.8 > 0 beyond its 95 % interval); the
+    periodic ones have a negative exponent beyond their interval. summary.json counts the
+    classes; the plot coloured by class and the Poincare maps of poincare_at are written."""
+    _, res = _run(tmp_path, "lyapunov = true\nlyapunov_time = 20.0\n"
+                            "poincare_at = [45.0, 70.0]\n")
+    s = res.summary
+    assert res.values.tolist() == [20.0, 45.0, 70.0, 80.0]
+    got = [c["class"] for c in s["classes"]]
+    assert got == ["period-1", "period-2", "period-1", "chaotic"]
+    assert s["class_counts"] == {"chaotic": 1, "period-1": 2, "period-2": 1}
+    assert res.arrays["classes"].tolist() == got
+    one, two, _, chaos = s["classes"]
+    assert one["clusters"] == 1 and one["spread"] < 1e-9
+    assert two["clusters"] == 2 and abs(two["lines"][0] - 22.5) < 45.0 / 40
+    assert two["commensurate"] is True and chaos["commensurate"] is False
+    assert chaos["clusters"] is None
+    for c in (one, two):
+        assert c["exponent"] + c["half_width"] < 0
+    assert chaos["exponent"] - chaos["half_width"] > 0
+    assert all(c["source"] == "computed" for c in s["classes"])
+    assert sorted(p.name for p in res.files) == ["bifurcation.png",
+                                                 "bifurcation_poincare.png"]
+
+
+def test_checkpoints_keep_the_class_and_old_ones_are_classified_from_samples(tmp_path):
+    """Without the exponent the sweep key is the one a sweep had before the classification
+    existed (no lyapunov keys hashed), so its checkpoints resume. A rerun loads every class
+    from the checkpoints (nothing recomputed: the point files are untouched); with the
+    class removed from the files (as written before), the rerun classifies the stored
+    samples instead, says so (source "checkpoint samples"), and finds the same periodic
+    classes; the chaotic point stays unresolved (no exponent), its reason naming
+    analysis.bifurcation.lyapunov in the computed run."""
+    scene, res = _run(tmp_path)
+    a = scene.analyses["bifurcation"]
+    assert "lyapunov" not in _sweep_settings(scene, scene.model(), a, (0.0, 0.001))["analysis"]
+    first = [c["class"] for c in res.summary["classes"]]
+    assert first == ["period-1", "period-2", "period-1", "unresolved"]
+    assert "analysis.bifurcation.lyapunov" in res.summary["classes"][3]["reason"]
+    folder = tmp_path / "out" / ".sweep-bifurcation"
+    files = sorted(folder.glob("*/point_*.npz"))
+    assert len(files) == 4
+    stamps = [f.stat().st_mtime_ns for f in files]
+    _, again = _run(tmp_path)
+    assert [c["class"] for c in again.summary["classes"]] == first
+    assert [f.stat().st_mtime_ns for f in files] == stamps
+    for f in files:  # as a checkpoint written before the class existed
+        with np.load(f) as data:
+            arrays = {k: data[k] for k in data.files if k != "info"}
+        np.savez(f, **arrays)
+    _, old = _run(tmp_path)
+    classes = old.summary["classes"]
+    assert [c["source"] for c in classes] == ["checkpoint samples"] * 4
+    assert [c["class"] for c in classes][:3] == first[:3]
+    assert classes[3]["class"] == "unresolved"
+    assert "checkpoint's samples" in classes[0]["reason"]
+
+
+@pytest.mark.parametrize("extra, key", [
+    ("poincare_at = [90.0]\n", "poincare_at"),   # outside the sweep
+    ("lyapunov_time = 0.0\n", "lyapunov_time"),
+])
+def test_new_keys_are_checked(tmp_path, extra, key):
+    from ancfpipe.errors import InputError
+
+    path = tmp_path / "sweep.toml"
+    path.write_text(SCENE + extra)
+    with pytest.raises(InputError) as info:
+        ancfpipe.load(path)
+    assert info.value.field == f"analysis.bifurcation.{key}"
