@@ -2,14 +2,21 @@
 """Report: the steady motions of the paper's L-pipe classified with their evidence.
 
     .venv/bin/python bench/dynamics_report.py [-o docs/dynamics.md] [--json out.json]
+        [--reuse out.json] [--sweep-dir out/dynamics_report]
 
 The 12-element L-pipe (beta 0.5, Pi0 1e4) forced along X from its static state at rest:
 u = 5, d0 = 0.05 at omega = 17.5, 35, 70.5, 76.5 and u = 8, d0 = 0.01 at omega = 41.5;
 then the unforced u = 8 limit cycle by shooting, with its Floquet multipliers, and the
 limit-cycle branch continued from the Hopf point to u = 8. Each forced
 case: tau = 50 dropped (whole forcing periods), 50 recorded, the largest exponent over 30
-more (runtime/classify.py steady_motion). Takes a few minutes; not a test (the slow tests
-check the same numbers on fewer cases).
+more (runtime/classify.py steady_motion). Then the forced period-1 branch continued in
+omega (u = 5, d0 = 0.05, omega 24..36: where it loses stability, located) and the
+classified Fig. 8(c) sweep (runtime/scenes/fig8c_u5_d005.toml with the exponent at every
+value; checkpointed under --sweep-dir, so an interrupted run resumes) compared with the
+paper's reading of section 4.2, with its coloured diagram docs/dynamics_fig8c.png. The
+first part takes a few minutes, the branch about 8, the sweep about 15 on two cores; not a
+test (the tests check the same machinery on coarse models). ``--reuse`` takes the parts a
+previous ``--json`` holds instead of recomputing them.
 """
 
 from __future__ import annotations
@@ -17,13 +24,15 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from itertools import groupby
 from pathlib import Path
 
 import numpy as np
 
 from ancfpipe import eigen
 from ancfpipe.classify import steady_motion
-from ancfpipe.continuation import hopf_fit, limit_cycle_branch
+import ancfpipe
+from ancfpipe.continuation import forced_branch, hopf_fit, limit_cycle_branch
 from ancfpipe.dynamics import simulate, tip_perturbation
 from ancfpipe.geometry import paper_l_pipe
 from ancfpipe.model import Model, Parameters
@@ -94,7 +103,119 @@ def branch() -> dict:
     return out
 
 
-def markdown(rows: list[dict], lc: dict, br: dict | None = None) -> str:
+FIG8C = Path(__file__).resolve().parents[1] / "runtime" / "scenes" / "fig8c_u5_d005.toml"
+#: Section 4.2 on Fig. 8(c): the first reading, then the corrected one (omega ranges).
+PAPER_FIRST = [(0.0, 27.5, "period-1"), (28.0, 64.0, "period-n"), (64.5, 74.5, "chaotic"),
+               (75.0, 77.0, "period-n"), (77.5, 100.0, "period-1")]
+PAPER_CORRECTED = [(0.0, 64.0, "period-1"), (64.5, 74.5, "chaotic"), (75.0, 77.0, "period-n"),
+                   (77.5, 100.0, "period-1")]
+LYAPUNOV_TIME = 20.0  # averaging time of the exponent at every sweep value
+
+
+def paper_class(omega: float, reading=PAPER_CORRECTED) -> str:
+    return next((c for a, b, c in reading if a <= omega <= b), "-")
+
+
+def agrees(model: str, paper: str) -> bool:
+    """period-n of the paper is any period-k, k >= 2."""
+    if paper == "period-n":
+        return model.startswith("period-") and model != "period-1"
+    return model == paper
+
+
+def forced_omega_branch() -> dict:
+    m = l_pipe(5.0, 0.05, 24.0)
+    q = continuation(m, [5.0]).q[0][m.free]
+    t = time.process_time()
+    b = forced_branch(m, q, 24.0, 36.0, 0.5, progress=print)
+    out = b.to_dict()
+    out["cpu_s"] = time.process_time() - t
+    return out
+
+
+def fig8c_sweep(folder: Path) -> dict:
+    text = FIG8C.read_text().replace(
+        "[analysis.bifurcation]\n",
+        f"[analysis.bifurcation]\nlyapunov = true\nlyapunov_time = {LYAPUNOV_TIME}\n"
+        "poincare_at = [17.5, 35.0, 70.5, 76.5]\n")
+    folder.mkdir(parents=True, exist_ok=True)
+    scene_path = folder / "fig8c_classified.toml"
+    scene_path.write_text(text)
+    t = time.time()
+    res = ancfpipe.load(scene_path).run(folder / "out").bifurcation
+    s = res.summary
+    return {"classes": s["classes"], "class_counts": s["class_counts"],
+            "values": s["values"], "samples": s["samples"], "wall_s": time.time() - t,
+            "png": str(folder / "out" / "bifurcation.png")}
+
+
+def sweep_markdown(sw: dict) -> list[str]:
+    cls = sw["classes"]
+    runs = []
+    for name, grp in groupby(cls, key=lambda c: c["class"]):
+        grp = list(grp)
+        runs.append((grp[0]["value"], grp[-1]["value"], name, len(grp)))
+    out = ["## The classified Fig. 8(c) sweep (u = 5, d0 = 0.05, omega 0.5 .. 100 step 0.5)",
+           "", "runtime/scenes/fig8c_u5_d005.toml (HHT, tau = 50 dropped, 40 strobe samples) "
+           f"with the largest exponent at every value (RK4 with the exact tangent over "
+           f"{LYAPUNOV_TIME:g} from the final state, 95 % batch-means interval); classes by "
+           "runtime/classify.py (classify_samples). Wall time "
+           f"{sw['wall_s']:.0f} s. Counts: "
+           + ", ".join(f"{k} {v}" for k, v in sw["class_counts"].items()) + ".", "",
+           "![classified Fig. 8(c)](dynamics_fig8c.png)", "",
+           "| omega range (model) | model class | values | paper, first reading | "
+           "paper, corrected reading |", "|---|---|---|---|---|"]
+    for a, b, name, n in runs:
+        first = sorted({paper_class(c["value"], PAPER_FIRST) for c in cls
+                        if a <= c["value"] <= b})
+        corr = sorted({paper_class(c["value"]) for c in cls if a <= c["value"] <= b})
+        out.append(f"| {a:g} .. {b:g} | {name} | {n} | {', '.join(first)} | "
+                   f"{', '.join(corr)} |")
+    bad = [c for c in cls if not agrees(c["class"], paper_class(c["value"]))]
+    out += ["", f"Disagreements with the corrected reading (period-1 0..64, chaotic "
+            f"64.5..74.5, period-n 75..77, period-1 77.5..100): {len(bad)} of {len(cls)} "
+            "values; each with its evidence (Poincare clusters and spread relative to the "
+            "motion, the sample sequence's leading lines, the exponent):", ""]
+    for c in bad:
+        ev = [f"clusters {c['clusters']}" if c["clusters"] else "no recurrence up to 8"]
+        if c.get("spread") is not None:
+            ev.append(f"spread {c['spread']:.1e}")
+        if c.get("lines"):
+            ev.append("lines " + ", ".join(f"{f:.3g}" for f in c["lines"][:3])
+                      + (" (commensurate)" if c.get("commensurate") else " (incommensurate)"))
+        if c.get("exponent") is not None:
+            ev.append(f"exponent {c['exponent']:.3f} +- {c['half_width']:.3f}")
+        out.append(f"- omega = {c['value']:g}: model {c['class']}, paper "
+                   f"{paper_class(c['value'])}; " + "; ".join(ev))
+    return out + [""]
+
+
+def branch_markdown(fb: dict) -> list[str]:
+    pts = fb["points"]
+    out = ["## The forced period-1 branch in omega (u = 5, d0 = 0.05; continuation.forced_branch)",
+           "", f"Pseudo-arclength on the RK4 period map ({fb['steps_per_period']} steps per "
+           "period, fixed), from the orbit shot at omega = 24 to 36; the monodromy from the "
+           f"variational equations; {len(pts)} points, {fb['cpu_s']:.0f} s CPU; "
+           f"{fb['stop_reason']}.", "",
+           "| bifurcation | omega | tip-X amplitude | crossing multiplier | test value | located |",
+           "|---|---|---|---|---|---|"]
+    for b in fb["bifurcations"]:
+        mu = b.get("multiplier", [float("nan")] * 2)
+        out.append(f"| {b['kind']} | {b['value']:.6f} | {b['amplitude']:.5f} | "
+                   f"{mu[0]:.6f} {mu[1]:+.6f}i | {b.get('test', float('nan')):.1e} | "
+                   f"{b['located']} |")
+    if not fb["bifurcations"]:
+        out.append("| none | | | | | |")
+    runs = [(list(g), k) for k, g in groupby(pts, key=lambda p: p["stable"])]
+    out += ["", "Along the branch (arclength order): " + ", ".join(
+        f"{'stable' if k else 'unstable'} omega {g[0]['value']:.4f} .. {g[-1]['value']:.4f}"
+        for g, k in runs) + ". The paper's first reading of Fig. 8(c) ends period-1 at "
+        "27.5 < omega < 28 and its corrected one at 64.", ""]
+    return out
+
+
+def markdown(rows: list[dict], lc: dict, br: dict | None = None, fb: dict | None = None,
+             sw: dict | None = None) -> str:
     out = ["<!-- SPDX-License-Identifier: MIT -->",
            "# Steady motions of the paper's L-pipe, classified (bench/dynamics_report.py)", "",
            "12 elements, beta 0.5, Pi0 1e4, base motion along X from the static state at rest; "
@@ -150,6 +271,10 @@ def markdown(rows: list[dict], lc: dict, br: dict | None = None) -> str:
                     f"{lc['period_shooting']:.6f}, "
                     f"{0.5 * (lc['range_shooting'][1] - lc['range_shooting'][0]):.5f})."]
         out.append("")
+    if fb is not None:
+        out += branch_markdown(fb)
+    if sw is not None:
+        out += sweep_markdown(sw)
     return "\n".join(out)
 
 
@@ -157,14 +282,24 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("-o", "--output", default="docs/dynamics.md")
     ap.add_argument("--json", default=None)
+    ap.add_argument("--reuse", default=None, help="a previous --json: its parts are kept")
+    ap.add_argument("--sweep-dir", default="out/dynamics_report")
     args = ap.parse_args()
-    rows = forced_cases()
-    lc = limit_cycle()
-    br = branch()
-    Path(args.output).write_text(markdown(rows, lc, br))
-    if args.json:
-        Path(args.json).write_text(json.dumps({"forced": rows, "limit_cycle": lc,
-                                               "branch": br}, indent=1))
+    old = json.loads(Path(args.reuse).read_text()) if args.reuse else {}
+    parts = {"forced": forced_cases, "limit_cycle": limit_cycle, "branch": branch,
+             "forced_branch": forced_omega_branch,
+             "fig8c": lambda: fig8c_sweep(Path(args.sweep_dir))}
+    got = {}
+    for name, make in parts.items():
+        got[name] = old[name] if name in old else make()
+        if args.json:  # after every part: an interrupted run keeps what it has
+            Path(args.json).write_text(json.dumps(got, indent=1, default=float))
+    if "png" in got["fig8c"] and Path(got["fig8c"]["png"]).exists():
+        import shutil
+
+        shutil.copyfile(got["fig8c"]["png"], Path(args.output).parent / "dynamics_fig8c.png")
+    Path(args.output).write_text(markdown(got["forced"], got["limit_cycle"], got["branch"],
+                                          got["forced_branch"], got["fig8c"]))
     print(f"wrote {args.output}")
 
 

@@ -15,8 +15,13 @@ closed by one more:
 
 dP/dy0 is the monodromy of the variational run (exact for the RK4 map), dP/dT = f(P) (the
 step is T / N with N fixed), dP/du by central differences (h = 1e-6 in u). Stability of each
-point from its Floquet multipliers (the trivial one set aside); a change of stability
-between neighbours is labelled by shooting.floquet's kind at the unstable one.
+point from its Floquet multipliers (the trivial one set aside); a sign change of a test
+function between neighbours (fold, period doubling, Neimark-Sacker: see the forced-response
+part below) is located by regula falsi along the arclength and labelled.
+
+The second part continues the fixed points of a period map in a parameter: the forced
+response of the pipe in omega (forced_branch), or any map given with its derivatives
+(continue_map; the tests pass an independent Duffing oscillator).
 """
 
 from __future__ import annotations
@@ -185,15 +190,15 @@ def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
                 raise
             h /= 2  # a shorter step: the predictor is closer
             continue
+        used, X0 = h, X_list[-1]
         h = min(ds, 1.5 * h)
         X_list.append(X)
         branch.points.append(_point(model, X, Phi, steps))
         _say(progress, branch.points[-1])
         a, b = branch.points[-2], branch.points[-1]
-        if a.floquet["stable"] != b.floquet["stable"]:
-            lost = b if not b.floquet["stable"] else a
-            branch.bifurcations.append({"u": 0.5 * (a.u + b.u), "between": [a.u, b.u],
-                                        "kind": lost.floquet["kind"]})
+        for kind in _changes(_nontrivial(a.multipliers), _nontrivial(b.multipliers)):
+            branch.bifurcations.append(_locate_on_cycles(model, kind, a, b, X0, t, scale,
+                                                         used, steps, tol, max_iter))
     if len(X_list) > len(eps) and X_list[-1][-1] > u_stop > X_list[-2][-1]:
         # land on u_stop: natural parameter, from the secant interpolation
         a, b = X_list[-2], X_list[-1]
@@ -206,6 +211,37 @@ def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
         _say(progress, branch.points[-2])
     model.set(u=float(X_list[-1][-1]))
     return branch
+
+
+def _nontrivial(mu: np.ndarray) -> np.ndarray:
+    """The multipliers of an autonomous orbit without its trivial one (nearest +1)."""
+    return np.delete(mu, int(np.argmin(np.abs(mu - 1.0))))
+
+
+def _locate_on_cycles(model, kind, a: CyclePoint, b: CyclePoint, X0, t, scale, h, steps,
+                      tol, max_iter) -> dict:
+    """locate() a bifurcation of ``kind`` on the limit-cycle branch between a and b (the
+    step of arclength h from X0 along t that gave b), every trial point by _newton."""
+    solved = {}
+
+    def solve(s):
+        def arclength(X):
+            return t @ ((X - X0) * scale) - s, t * scale
+
+        X, Phi, _ = _newton(model, X0 + s * t / scale, steps, arclength, tol, max_iter)
+        solved[s] = (X, Phi)
+        return X, _nontrivial(np.linalg.eigvals(Phi))
+
+    out = {"kind": kind, "between": [a.u, b.u]}
+    try:
+        s, X, mu, g, ok = locate(solve, h, kind, _nontrivial(a.multipliers),
+                                 _nontrivial(b.multipliers))
+    except (ComputationError, np.linalg.LinAlgError) as err:
+        return {**out, "u": 0.5 * (a.u + b.u), "located": False, "note": f"not located: {err}"}
+    p = _point(model, *solved[s], steps)
+    _, z = _test_value(_nontrivial(p.multipliers), kind)
+    return {**out, "u": p.u, "period": p.period, "amplitude": p.amplitude, "test": float(g),
+            "multiplier": [float(z.real), float(z.imag)], "located": ok}
 
 
 def _say(progress: Callable[[str], None] | None, p: CyclePoint) -> None:
