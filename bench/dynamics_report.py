@@ -149,6 +149,30 @@ def fig8c_sweep(folder: Path) -> dict:
             "png": str(folder / "out" / "bifurcation.png")}
 
 
+def convergence(png: Path) -> dict:
+    """The running largest exponent at u = 5, d0 = 0.05, omega = 17.5 (period-1) and 70.5
+    (chaotic): tau = 50 dropped, then 30 averaged (as the table's), drawn with the 95 %
+    interval (plots_dynamics.exponent_convergence)."""
+    from ancfpipe import plots_dynamics
+    from ancfpipe.lyapunov import lyapunov
+
+    runs, labels, out = [], [], {}
+    for omega in (17.5, 70.5):
+        m = l_pipe(5.0, 0.05, omega)
+        q = continuation(m, [5.0]).q[0][m.free]
+        T = 2 * np.pi / omega
+        r = simulate(m, np.r_[q, np.zeros(m.n_free)], np.ceil(50.0 / T) * T,
+                     record_from=np.ceil(50.0 / T) * T, period=T)
+        est, _, _ = lyapunov(m, r.y, 30.0, t0=r.t_final)
+        runs.append((est.times, est.running[:, 0], est.largest, float(est.half_width[0])))
+        labels.append(f"omega = {omega:g}")
+        out[str(omega)] = {"value": est.largest, "half_width": float(est.half_width[0]),
+                           "final_running": float(est.running[-1, 0])}
+    plots_dynamics.exponent_convergence(png, runs, labels,
+                                        title="u = 5, d0 = 0.05: largest exponent")
+    return out
+
+
 def sweep_markdown(sw: dict) -> list[str]:
     cls = sw["classes"]
     runs = []
@@ -215,7 +239,7 @@ def branch_markdown(fb: dict) -> list[str]:
 
 
 def markdown(rows: list[dict], lc: dict, br: dict | None = None, fb: dict | None = None,
-             sw: dict | None = None) -> str:
+             sw: dict | None = None, cv: dict | None = None) -> str:
     out = ["<!-- SPDX-License-Identifier: MIT -->",
            "# Steady motions of the paper's L-pipe, classified (bench/dynamics_report.py)", "",
            "12 elements, beta 0.5, Pi0 1e4, base motion along X from the static state at rest; "
@@ -275,6 +299,13 @@ def markdown(rows: list[dict], lc: dict, br: dict | None = None, fb: dict | None
         out += branch_markdown(fb)
     if sw is not None:
         out += sweep_markdown(sw)
+    if cv is not None:
+        out += ["## Convergence of the largest exponent", "",
+                "![running largest exponent](dynamics_lyapunov.png)", "",
+                "u = 5, d0 = 0.05, tau = 50 dropped, 30 averaged (the first tenth dropped), "
+                "95 % batch-means band: " + "; ".join(
+                    f"omega = {k}: {v['value']:.3f} +- {v['half_width']:.3f}"
+                    for k, v in cv.items()) + ".", ""]
     return "\n".join(out)
 
 
@@ -288,7 +319,9 @@ def main() -> None:
     old = json.loads(Path(args.reuse).read_text()) if args.reuse else {}
     parts = {"forced": forced_cases, "limit_cycle": limit_cycle, "branch": branch,
              "forced_branch": forced_omega_branch,
-             "fig8c": lambda: fig8c_sweep(Path(args.sweep_dir))}
+             "fig8c": lambda: fig8c_sweep(Path(args.sweep_dir)),
+             "convergence": lambda: convergence(Path(args.output).parent
+                                                / "dynamics_lyapunov.png")}
     got = {}
     for name, make in parts.items():
         got[name] = old[name] if name in old else make()
@@ -299,7 +332,8 @@ def main() -> None:
 
         shutil.copyfile(got["fig8c"]["png"], Path(args.output).parent / "dynamics_fig8c.png")
     Path(args.output).write_text(markdown(got["forced"], got["limit_cycle"], got["branch"],
-                                          got["forced_branch"], got["fig8c"]))
+                                          got["forced_branch"], got["fig8c"],
+                                          got["convergence"]))
     print(f"wrote {args.output}")
 
 

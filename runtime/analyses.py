@@ -501,7 +501,6 @@ def bifurcation(scene: Scene, model: Model, analysis: BifurcationAnalysis, outdi
     except InputError as err:
         raise scene_error(err, scene) from None
     samples = [np.asarray(s, dtype=float) for s in result.samples]
-    model.set(u=u0, omega=scene.excitation.omega if scene.excitation else 0.0)
     info = _point_classes(model, a, values, samples, result.info)
     classes = [i["class"] for i in info]
     p = model.params

@@ -530,7 +530,7 @@ def continue_map(pmap: PeriodMap, y0: np.ndarray, p0: float, p_stop: float, step
         pb = point(Xb, Phib, it)
         pa = branch.points[-1]
         for kind in _changes(pa.multipliers, pb.multipliers):
-            branch.bifurcations.append(_located(kind, solve_at, h, pa, pb, point, m))
+            branch.bifurcations.append(_located(kind, solve_at, h, pa, pb, point))
         crossed = (Xb[m] - p_stop) * direction > 0
         if crossed and (Xa[m] - p_stop) * direction <= 0:
             # land on p_stop: natural parameter from the secant guess
@@ -551,7 +551,7 @@ def continue_map(pmap: PeriodMap, y0: np.ndarray, p0: float, p_stop: float, step
     return branch
 
 
-def _located(kind, solve_at, h, pa: MapPoint, pb: MapPoint, point, m) -> dict:
+def _located(kind, solve_at, h, pa: MapPoint, pb: MapPoint, point) -> dict:
     """locate() a bifurcation of ``kind`` between branch points pa and pb, as a JSON dict."""
     solved: dict[float, tuple] = {}
 

@@ -466,8 +466,9 @@ def run_sweep(
         task: ``task(value, warm) -> (samples, state)`` or ``(samples, state, info)``:
             ``samples`` a 1-D array, ``state`` a numeric array or None, ``info`` a
             JSON-ready dict (stored in the point's checkpoint as ``info``, JSON text; a
-            checkpoint without it loads with info None); ``warm`` is the state of the previous point of the same
-            chunk, or None at a chunk start or with ``warm_start=False``. For process pools
+            checkpoint without it loads with info None); ``warm`` is the state of the
+            previous point of the same chunk, or None at a chunk start or with
+            ``warm_start=False``. For process pools
             it must be picklable: a module-level function or a functools.partial of one.
         checkpoint_dir: Folder of this sweep's checkpoints (created if missing). It must
             be on a file system the workers share.
