@@ -457,7 +457,8 @@ def continue_map(pmap: PeriodMap, y0: np.ndarray, p0: float, p_stop: float, step
                  max_points: int = 200, tol: float = 1e-9, max_iter: int = 8,
                  min_step: float | None = None, amplitude: Callable | None = None,
                  parameter: str = "omega", p_bounds: tuple[float, float] | None = None,
-                 progress: Callable[[str], None] | None = None) -> MapBranch:
+                 progress: Callable[[str], None] | None = None,
+                 restart: Callable[[], tuple[np.ndarray, str]] | None = None) -> MapBranch:
     """Follow the fixed points of ``pmap`` from (y0 near a fixed point, p0) towards p_stop.
 
     Pseudo-arclength in (y / sqrt(dim y), p) (the RMS of the state, so that ``step`` means
@@ -466,7 +467,8 @@ def continue_map(pmap: PeriodMap, y0: np.ndarray, p0: float, p_stop: float, step
     point); folds are passed (the tangent turns back in p). Ends when p passes p_stop
     (the last point then lands on p_stop exactly), leaves ``p_bounds`` (default the
     interval p0..p_stop widened by its length on both sides), or after ``max_points``.
-    ``amplitude(y, p)``: the branch's measure of each point (default nan).
+    ``amplitude(y, p)``: the branch's measure of each point (default nan). ``restart()``:
+    another start state and what it is, tried once if Newton fails from y0.
     Every change of a test function between neighbours is located (``locate``) and
     labelled with its kind.
     """
@@ -488,8 +490,21 @@ def continue_map(pmap: PeriodMap, y0: np.ndarray, p0: float, p_stop: float, step
     min_step = step / 64 if min_step is None else min_step
     grad_p = np.zeros(m + 1)
     grad_p[m] = 1.0
-    X, Phi, dp, it = _corrector(pmap, np.r_[y0, p0], lambda X: (X[m] - p0, grad_p), tol,
-                                max_iter)
+    try:
+        X, Phi, dp, it = _corrector(pmap, np.r_[y0, p0], lambda X: (X[m] - p0, grad_p), tol,
+                                    max_iter)
+    except (ComputationError, np.linalg.LinAlgError) as err:
+        if restart is None:
+            raise
+        y1, what = restart()
+        try:
+            X, Phi, dp, it = _corrector(pmap, np.r_[y1 * wy, p0],
+                                        lambda X: (X[m] - p0, grad_p), tol, max_iter)
+        except (ComputationError, np.linalg.LinAlgError) as again:
+            raise ComputationError(
+                f"no periodic orbit found at {parameter} = {p0:g}, neither from the given "
+                f"start ({err}) nor from {what} ({again}); start where the response is "
+                "simpler (another start value) or after a longer transient") from None
     branch = MapBranch(parameter)
     t = _tangent(Phi, dp, direction * grad_p)
 
@@ -574,6 +589,7 @@ def _located(kind, solve_at, h, pa: MapPoint, pb: MapPoint, point) -> dict:
 
 
 DOMEGA = 1e-6  # relative central-difference step in omega for dP/domega
+RESTART_TRANSIENT = 50.0  # time run before a second try at the first forced orbit
 
 
 def pipe_period_map(model: Model, steps: int) -> PeriodMap:
@@ -628,7 +644,8 @@ def forced_branch(model: Model, q_eq: np.ndarray, omega_start: float, omega_stop
     omega from omega_start to omega_stop, stable and unstable parts, through folds.
 
     The first orbit: shooting from the equilibrium ``q_eq`` (free coordinates) at rest, or
-    from the state after ``transient`` (dimensionless time) when given. RK4 ``steps`` per
+    from the state after ``transient`` (dimensionless time) when given; if Newton fails
+    from there, once more after a transient of max(2 transient, RESTART_TRANSIENT). RK4 ``steps`` per
     period, fixed along the branch (default: the step of dynamics.choose_step at the
     longest period 2 pi / (omega_min / 1.25), so that the step stays below the stability
     limit down to omega_min / 1.25). ``step``: the largest arclength step in (RMS of y,
@@ -642,19 +659,24 @@ def forced_branch(model: Model, q_eq: np.ndarray, omega_start: float, omega_stop
     if steps is None:
         T_max = 2 * math.pi / lowest
         steps = int(math.ceil(T_max / choose_step(model, q_eq).dt))
-    model.set(omega=omega_start)
-    y = np.r_[q_eq, np.zeros(n)]
-    if transient > 0.0:
+    y_eq = np.r_[q_eq, np.zeros(n)]
+
+    def after(time: float) -> np.ndarray:
         from .dynamics import simulate  # lazy: only with a transient
 
+        model.set(omega=omega_start)
         T = 2 * math.pi / omega_start
-        t_end = math.ceil(transient / T - 1e-9) * T
-        r = simulate(model, y, t_end, record_from=t_end, period=T)
-        y = r.y
+        t_end = math.ceil(time / T - 1e-9) * T
+        return simulate(model, y_eq, t_end, record_from=t_end, period=T).y
+
+    y = after(transient) if transient > 0.0 else y_eq
+    longer = max(2 * transient, RESTART_TRANSIENT)
     branch = continue_map(pipe_period_map(model, steps), y, omega_start, omega_stop, step,
                           max_points=max_points, tol=tol,
                           amplitude=_forced_amplitude(model, steps), parameter="omega",
-                          p_bounds=(lowest, math.inf), progress=progress)
+                          p_bounds=(lowest, math.inf), progress=progress,
+                          restart=lambda: (after(longer), f"the state after a transient of "
+                                                          f"{longer:g}"))
     branch.steps = steps
     model.set(omega=branch.points[-1].p)
     return branch

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from scipy.optimize import fsolve
 
 from ancfpipe.continuation import continue_map, forced_branch
@@ -142,3 +143,35 @@ def test_weakly_forced_coarse_pipe_follows_its_linear_frequency_response():
     rk4 = (1 + z + z ** 2 / 2 + z ** 3 / 6 + z ** 4 / 24) ** branch.steps  # the RK4 map's
     expected = np.sort(np.abs(rk4))[::-1]
     assert np.allclose(np.abs(at20.multipliers)[:6], expected[:6], rtol=1e-4)
+
+
+@pytest.mark.slow
+def test_period_doubling_of_the_forced_l_pipe_is_located_and_confirmed_by_runs():
+    """6-element L-pipe (2 + 2 + 2) at u = 5, d0 = 0.05 (Fig. 8c's forcing): the period-1
+    branch continued from omega = 29 loses stability by period doubling near omega = 30
+    (the 12-element model: 28.003, docs/dynamics.md), located to a multiplier at -1 within
+    1e-8; stable before it, unstable after. Independent check by plain runs from the
+    branch's orbits nudged off them (rates + 1e-2; tau = 150 dropped, 20 sampled): about
+    0.3 below it (|mu| = 0.98) the strobe samples return to one cluster, about 0.4 above it
+    (|mu| = 1.03) they settle on two (classify.steady_motion): a period doubling. (From rest the pipe reaches a
+    coexisting period-2 motion already at omega = 29.6, where shooting from the rest state
+    fails: the first orbit is found at omega = 29.)"""
+    from ancfpipe.classify import steady_motion
+
+    m = Model(paper_l_pipe(2), (Support(0, "clamped"),),
+              Parameters(u=5.0, beta=0.5, Pi0=1e4, d0=0.05, omega=29.0), flow=True, base=True)
+    q = static_path(m, [5.0]).q[0][m.free]
+    branch = forced_branch(m, q, 29.0, 30.6, 0.5)
+    pd = [b for b in branch.bifurcations if b["kind"] == "period-doubling"]
+    assert len(pd) == 1 and pd[0]["located"]
+    assert abs(pd[0]["multiplier"][0] + 1.0) <= 1e-8 and pd[0]["multiplier"][1] == 0.0
+    w = pd[0]["value"]
+    assert 29.8 < w < 30.2
+    assert all(p.floquet["stable"] for p in branch.points if p.p < w - 1e-6)
+    assert not any(p.floquet["stable"] for p in branch.points if p.p > w + 1e-6)
+    for target, period in ((w - 0.3, 1), (w + 0.4, 2)):
+        p = min(branch.points, key=lambda p: abs(p.p - target))
+        m.set(omega=p.p)
+        y0 = p.y0 + 1e-2 * np.r_[np.zeros(m.n_free), np.ones(m.n_free)]  # off the orbit
+        verdict, _ = steady_motion(m, y0, 150.0, 20 * 2 * math.pi / p.p, 5.0)
+        assert verdict["poincare"]["clusters"] == period, verdict["reason"]
