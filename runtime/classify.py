@@ -37,6 +37,18 @@ if TYPE_CHECKING:
     from .lyapunov import Exponents
 
 LINE_TOL = 0.1  # a line is a multiple of a base within this fraction of the resolution
+RENORMS = 12  # the fewest re-orthonormalisations that leave 10 batch means after the first
+#              tenth is dropped (lyapunov.from_logs)
+
+
+def renorm_interval(model: Model, duration: float) -> float:
+    """The exponent's re-orthonormalisation interval: the forcing period (0.05 unforced,
+    lyapunov.lyapunov's defaults), shortened only when ``duration`` would hold fewer than
+    RENORMS of them (a long forcing period, e.g. omega = 0.5 with duration 20, would
+    otherwise leave too few for the batches)."""
+    forced = bool(model.base and model.params.d0 != 0.0)
+    base = 2 * math.pi / model.params.omega if forced else 0.05
+    return min(base, duration / RENORMS)
 
 
 def recurrence(samples: np.ndarray, max_period: int, tol: float) -> tuple[int | None, list]:
@@ -207,7 +219,8 @@ def steady_motion(model: Model, y0: np.ndarray, transient: float, record: float,
         samples = x[k] if k.size else x[-1:]
     from .lyapunov import lyapunov  # lazy: scipy.stats
 
-    est, _, _ = lyapunov(model, r.y, lyapunov_time, t0=r.t_final, step=r.step)
+    est, _, _ = lyapunov(model, r.y, lyapunov_time, t0=r.t_final, step=r.step,
+                         renorm=renorm_interval(model, lyapunov_time))
     verdict = classify(samples, x, dt, omega, est, max_period, recur)
     verdict["run"] = {"t0": t0, "transient_end": t_skip, "record": record, "dt": dt,
                       "lyapunov_time": lyapunov_time,
@@ -250,7 +263,8 @@ def classify_response(model: Model, t: np.ndarray, x: np.ndarray, y_final: np.nd
     spent = None
     if lyapunov_time:
         start = time.perf_counter()
-        exponent, _, _ = lyapunov(model, y_final, lyapunov_time, t0=t_final)
+        exponent, _, _ = lyapunov(model, y_final, lyapunov_time, t0=t_final,
+                                  renorm=renorm_interval(model, lyapunov_time))
         spent = time.perf_counter() - start
     verdict = classify(samples, x, dt, omega, exponent, max_period, recur)
     if spent is not None:

@@ -106,7 +106,7 @@ def point_class(spec: PointSpec, model: Model, samples: np.ndarray, r, c: int) -
     more forcing periods recorded at every step, which also give the tip rate for the
     Poincare map) or classify.classify_response of a peak-sampled record; the exponent over
     ``lyapunov_time`` from the final state when ``analysis.lyapunov``."""
-    from .classify import classify_response, classify_samples  # lazy: scipy.stats
+    from .classify import classify_response, classify_samples, renorm_interval  # lazy
     from .lyapunov import lyapunov
 
     a = spec.analysis
@@ -118,7 +118,8 @@ def point_class(spec: PointSpec, model: Model, samples: np.ndarray, r, c: int) -
                                     t0=r.t_final, record_from=r.t_final, period=T)
         x = tail.tip[:, c] - ref
         scale = max(float(x.max() - x.min()), float(np.ptp(samples)))
-        exponent = (lyapunov(model, r.y, lyap_time, t0=r.t_final)[0]
+        exponent = (lyapunov(model, r.y, lyap_time, t0=r.t_final,
+                             renorm=renorm_interval(model, lyap_time))[0]
                     if lyap_time else None)
         info = classify_samples(samples, model.params.omega, a.periods, scale, exponent)
         info["section"] = {"x": [float(v) for v in samples],
