@@ -195,6 +195,15 @@ def sweep_markdown(sw: dict) -> list[str]:
         corr = sorted({paper_class(c["value"]) for c in cls if a <= c["value"] <= b})
         out.append(f"| {a:g} .. {b:g} | {name} | {n} | {', '.join(first)} | "
                    f"{', '.join(corr)} |")
+    qp = [c for c in cls if c["class"] == "quasi-periodic"]
+    if qp:
+        out += ["", "Quasi-periodic here means: no recurrence up to period 8, incommensurate "
+                "lines and an exponent zero within its interval; over "
+                f"{LYAPUNOV_TIME:g} time units the intervals are wide (half-widths "
+                f"{min(c['half_width'] for c in qp):.2f} .. "
+                f"{max(c['half_width'] for c in qp):.2f}), so these values are not shown to be "
+                "non-chaotic: a longer lyapunov_time decides (the first table's omega = 70.5 "
+                "is over 30)."]
     bad = [c for c in cls if not agrees(c["class"], paper_class(c["value"]))]
     out += ["", f"Disagreements with the corrected reading (period-1 0..64, chaotic "
             f"64.5..74.5, period-n 75..77, period-1 77.5..100): {len(bad)} of {len(cls)} "
