@@ -474,6 +474,8 @@ def bifurcation(scene: Scene, model: Model, analysis: BifurcationAnalysis, outdi
     "checkpoint samples") and ``class_counts``. Plots: bifurcation.png coloured by class,
     and bifurcation_poincare.png for the values of ``poincare_at``.
     """
+    from .sweep_point import classified_point
+
     a = analysis
     perturb = _sweep_perturbation(scene, model) if perturb is None else tuple(perturb)
     u0 = _scene_u(scene, model)
@@ -493,7 +495,8 @@ def bifurcation(scene: Scene, model: Model, analysis: BifurcationAnalysis, outdi
                  f"({values[0]:g} .. {values[-1]:g}, {a.sampling}), checkpoints in {folder}")
     report = throttled(progress, 5.0)
     try:
-        result = run_sweep(values, functools.partial(sweep_point, spec), checkpoint_dir=folder,
+        result = run_sweep(values, functools.partial(classified_point, spec),
+                           checkpoint_dir=folder,
                            executor=executor, warm_start=a.warm_start, key=key,
                            cost=sweep_cost(a, values),
                            progress=lambda done, total: report(

@@ -55,7 +55,7 @@ def worker_model(spec: PointSpec) -> Model:
 
 
 def sweep_point(spec: PointSpec, value: float, warm: np.ndarray | None
-                ) -> tuple[np.ndarray, np.ndarray, dict]:
+                ) -> tuple[np.ndarray, np.ndarray]:
     """One value of a bifurcation sweep (the task given to sweeps.run_sweep).
 
     Equilibrium: an omega sweep uses ``spec.q_eq`` (the scene's u); a u sweep continues the
@@ -64,14 +64,26 @@ def sweep_point(spec: PointSpec, value: float, warm: np.ndarray | None
     (and always without excitation) the tip is displaced by ``perturb`` from the equilibrium,
     with zero rates. Sampling: ``steady.stroboscopic`` or ``steady.peaks``.
 
-    Classification (``point_class``): the class of the sampled motion and its evidence,
-    with the largest Lyapunov exponent from the final state when the analysis asks for it.
-
     Returns:
-        (samples: tip coordinate minus the reference tip's, state [|u|, q_eq, y_final],
-        info: the class dict, JSON-ready) with q_eq the equilibrium's and y_final = [q, qd]
-        the final free coordinates.
+        (samples: tip coordinate minus the reference tip's, state [|u|, q_eq, y_final]) with
+        q_eq the equilibrium's and y_final = [q, qd] the final free coordinates.
     """
+    samples, state, _, _ = _sampled(spec, value, warm)
+    return samples, state
+
+
+def classified_point(spec: PointSpec, value: float, warm: np.ndarray | None
+                     ) -> tuple[np.ndarray, np.ndarray, dict]:
+    """sweep_point with the class of the sampled motion and its evidence (``point_class``;
+    the largest Lyapunov exponent from the final state when the analysis asks for it):
+    (samples, state, info JSON-ready), the task analyses.bifurcation gives run_sweep."""
+    samples, state, r, model = _sampled(spec, value, warm)
+    return samples, state, point_class(spec, model, samples, r,
+                                       0 if spec.analysis.record == "x" else 1)
+
+
+def _sampled(spec: PointSpec, value: float, warm: np.ndarray | None):
+    """(samples, state, the response, the worker's model) of one sweep value."""
     a, num = spec.analysis, spec.numerics
     model = worker_model(spec)
     n = model.n_free
@@ -97,8 +109,7 @@ def sweep_point(spec: PointSpec, value: float, warm: np.ndarray | None
                                          a.periods, c)
     else:
         samples, r = steady.peaks(num, model, y0, q_eq, a.t_transient, a.t_record, a.samples, c)
-    info = point_class(spec, model, samples, r, c)
-    return samples, np.concatenate([[mag], q_eq, r.y]), info
+    return samples, np.concatenate([[mag], q_eq, r.y]), r, model
 
 
 def point_class(spec: PointSpec, model: Model, samples: np.ndarray, r, c: int) -> dict:
@@ -115,7 +126,7 @@ def point_class(spec: PointSpec, model: Model, samples: np.ndarray, r, c: int) -
     if a.sampling == "stroboscopic":
         T = 2 * math.pi / model.params.omega
         tail = simulate_with(spec.numerics, model, r.y, r.t_final + 2 * T, r.step,
-                                    t0=r.t_final, record_from=r.t_final, period=T)
+                             t0=r.t_final, record_from=r.t_final, period=T)
         x = tail.tip[:, c] - ref
         scale = max(float(x.max() - x.min()), float(np.ptp(samples)))
         exponent = (lyapunov(model, r.y, lyap_time, t0=r.t_final,
