@@ -7,12 +7,14 @@ small picklable description it receives (the Model is rebuilt in the worker, nev
 
 from __future__ import annotations
 
+import math
 import threading
 from dataclasses import dataclass
 
 import numpy as np
 
 from . import steady
+from .dynamics import simulate_with
 from .defaults import Numerics
 from .model import Model, Parameters
 from .scene import BifurcationAnalysis
@@ -66,6 +68,22 @@ def sweep_point(spec: PointSpec, value: float, warm: np.ndarray | None
         (samples: tip coordinate minus the reference tip's, state [|u|, q_eq, y_final]) with
         q_eq the equilibrium's and y_final = [q, qd] the final free coordinates.
     """
+    samples, state, _, _ = _sampled(spec, value, warm)
+    return samples, state
+
+
+def classified_point(spec: PointSpec, value: float, warm: np.ndarray | None
+                     ) -> tuple[np.ndarray, np.ndarray, dict]:
+    """sweep_point with the class of the sampled motion and its evidence (``point_class``;
+    the largest Lyapunov exponent from the final state when the analysis asks for it):
+    (samples, state, info JSON-ready), the task analyses.bifurcation gives run_sweep."""
+    samples, state, r, model = _sampled(spec, value, warm)
+    return samples, state, point_class(spec, model, samples, r,
+                                       0 if spec.analysis.record == "x" else 1)
+
+
+def _sampled(spec: PointSpec, value: float, warm: np.ndarray | None):
+    """(samples, state, the response, the worker's model) of one sweep value."""
     a, num = spec.analysis, spec.numerics
     model = worker_model(spec)
     n = model.n_free
@@ -91,7 +109,36 @@ def sweep_point(spec: PointSpec, value: float, warm: np.ndarray | None
                                          a.periods, c)
     else:
         samples, r = steady.peaks(num, model, y0, q_eq, a.t_transient, a.t_record, a.samples, c)
-    return samples, np.concatenate([[mag], q_eq, r.y])
+    return samples, np.concatenate([[mag], q_eq, r.y]), r, model
+
+
+def point_class(spec: PointSpec, model: Model, samples: np.ndarray, r, c: int) -> dict:
+    """classify.classify_samples of a stroboscopic point (the motion's peak-to-peak from two
+    more forcing periods recorded at every step, which also give the tip rate for the
+    Poincare map) or classify.classify_response of a peak-sampled record; the exponent over
+    ``lyapunov_time`` from the final state when ``analysis.lyapunov``."""
+    from .classify import classify_response, classify_samples, renorm_interval  # lazy
+    from .lyapunov import lyapunov
+
+    a = spec.analysis
+    ref = steady.tip_reference(model)[c]
+    lyap_time = a.lyapunov_time if a.lyapunov else None
+    if a.sampling == "stroboscopic":
+        T = 2 * math.pi / model.params.omega
+        tail = simulate_with(spec.numerics, model, r.y, r.t_final + 2 * T, r.step,
+                             t0=r.t_final, record_from=r.t_final, period=T)
+        x = tail.tip[:, c] - ref
+        scale = max(float(x.max() - x.min()), float(np.ptp(samples)))
+        exponent = (lyapunov(model, r.y, lyap_time, t0=r.t_final,
+                             renorm=renorm_interval(model, lyap_time))[0]
+                    if lyap_time else None)
+        info = classify_samples(samples, model.params.omega, a.periods, scale, exponent)
+        info["section"] = {"x": [float(v) for v in samples],
+                           "xdot": [float(v) for v in r.tip_rate[:samples.size, c]]}
+    else:
+        info = classify_response(model, r.t, r.tip[:, c] - ref, r.y, r.t_final, lyap_time)
+    info["source"] = "computed"
+    return info
 
 
 def sweep_cost(a: BifurcationAnalysis, values: np.ndarray) -> np.ndarray:
