@@ -654,6 +654,8 @@ def _sweep_settings(scene: Scene, model: Model, a: BifurcationAnalysis,
     pipe = model.pipe
     settings = asdict(a)
     settings.pop("poincare_at", None)
+    numerics = asdict(scene.numerics)
+    numerics.pop("error_estimate", None)  # no sweep point depends on it: --error-estimate resumes
     if not a.lyapunov:
         settings.pop("lyapunov", None)
         settings.pop("lyapunov_time", None)
@@ -663,7 +665,7 @@ def _sweep_settings(scene: Scene, model: Model, a: BifurcationAnalysis,
         "supports": [[s.node, s.kind] for s in model.supports],
         "params": asdict(model.params), "flow": model.flow, "base": model.base,
         "gauss_points": model.gauss_points, "analysis": settings,
-        "numerics": asdict(scene.numerics), "perturb": list(perturb),
+        "numerics": numerics, "perturb": list(perturb),
     }
 
 

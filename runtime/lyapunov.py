@@ -21,7 +21,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
 
 from . import _core
 from .dynamics import BLOW_UP, StepChoice, choose_step
@@ -91,6 +90,8 @@ def from_logs(logs: np.ndarray, interval: float, align: float = 0.0, batches: in
     rates = used.reshape(batches, per, -1).sum(axis=1) / (per * interval)
     value = used.sum(axis=0) / (used.shape[0] * interval)
     spread = rates.std(axis=0, ddof=1)
+    from scipy import stats  # here: scipy.stats costs 0.4-0.6 s to import
+
     half = stats.t.ppf(0.5 + confidence / 2, batches - 1) * spread / math.sqrt(batches)
     n = np.arange(1, used.shape[0] + 1)[:, None]
     running = np.cumsum(used, axis=0) / (n * interval)
