@@ -13,17 +13,23 @@ from ancfpipe.supports import Support
 TABLE1 = units.Physical(E=210e9, rho_pipe=7800.0, rho_fluid=0.0, d_outer=0.1, d_inner=0.09)
 TABLE1_L = 0.9 + 0.9 + 0.127 * np.pi / 2
 
-#: The paper's L-pipe (L = 1) with 2 + 2 + 2 elements as a scene's [geometry] table: statics in
-#: a fraction of a second, so the command-line tests run in about a second each.
-COARSE_L_GEOMETRY = """\
+
+def l_geometry(per: int) -> str:
+    """The paper's L-pipe (L = 1) with ``per`` elements per segment as a scene's [geometry]
+    table (coarse ones keep the command-line tests to about a second each)."""
+    return f"""\
 [geometry]
 heading = -90.0
 segments = [
-  { kind = "straight", length = 0.3333333333333333, elements = 2 },
-  { kind = "arc", radius = 0.21220659078919377, angle = 90.0, elements = 2 },
-  { kind = "straight", length = 0.3333333333333333, elements = 2 },
+  {{ kind = "straight", length = 0.3333333333333333, elements = {per} }},
+  {{ kind = "arc", radius = 0.21220659078919377, angle = 90.0, elements = {per} }},
+  {{ kind = "straight", length = 0.3333333333333333, elements = {per} }},
 ]
 """
+
+
+#: 2 + 2 + 2 elements: statics in a fraction of a second.
+COARSE_L_GEOMETRY = l_geometry(2)
 
 
 def straight_cantilever(beta: float, elements: int = 12, **kw) -> Model:

@@ -11,16 +11,10 @@ import pytest
 
 import ancfpipe
 from ancfpipe.analyses import _sweep_settings
+from cases import l_geometry
 
 SCENE = """
-[geometry]
-heading = -90.0
-segments = [
-  { kind = "straight", length = 0.3333333333333333, elements = 1 },
-  { kind = "arc", radius = 0.21220659078919377, angle = 90.0, elements = 1 },
-  { kind = "straight", length = 0.3333333333333333, elements = 1 },
-]
-[parameters]
+""" + l_geometry(1) + """[parameters]
 beta = 0.5
 Pi0 = 1e4
 u = 5

@@ -12,7 +12,7 @@ import ancfpipe
 from ancfpipe import eigen
 from ancfpipe.errors import InputError
 from ancfpipe.scene import parse_scene
-from cases import COARSE_L_GEOMETRY
+from cases import COARSE_L_GEOMETRY, l_geometry
 
 SCENE = """
 """ + COARSE_L_GEOMETRY + """[parameters]
@@ -61,14 +61,7 @@ def test_refused_with_an_excitation():
 
 
 FORCED = """
-[geometry]
-heading = -90.0
-segments = [
-  { kind = "straight", length = 0.3333333333333333, elements = 1 },
-  { kind = "arc", radius = 0.21220659078919377, angle = 90.0, elements = 1 },
-  { kind = "straight", length = 0.3333333333333333, elements = 1 },
-]
-[parameters]
+""" + l_geometry(1) + """[parameters]
 beta = 0.5
 Pi0 = 1e4
 u = 5
