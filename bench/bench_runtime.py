@@ -28,6 +28,15 @@ from ancfpipe.model import Model, Parameters  # noqa: E402
 from ancfpipe.supports import Support  # noqa: E402
 
 
+def numpy_rk4_step(f, y: np.ndarray, h: float) -> np.ndarray:
+    """One classical RK4 step of y' = f(y) in NumPy (the baseline of the compiled loop)."""
+    k1 = f(y)
+    k2 = f(y + 0.5 * h * k1)
+    k3 = f(y + 0.5 * h * k2)
+    k4 = f(y + h * k3)
+    return y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
 def numpy_rhs(model: Model):
     """y' = f(y) with the elastic force from a vectorised lambdify of the same expressions."""
     import sympy as sp
@@ -105,14 +114,7 @@ def main() -> int:
     t_hht = (time.process_time() - t0) / steps_h * 1e6
     its = res[6][0] / steps_h
 
-    def np_rk4_step(yy, h=rk.dt):
-        k1 = baseline(yy)
-        k2 = baseline(yy + 0.5 * h * k1)
-        k3 = baseline(yy + 0.5 * h * k2)
-        k4 = baseline(yy + h * k3)
-        return yy + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-
-    t_np_rk4 = best_us(lambda: np_rk4_step(y), repeat=3)
+    t_np_rk4 = best_us(lambda: numpy_rk4_step(baseline, y, rk.dt), repeat=3)
     per_unit = {"NumPy RK4": t_np_rk4 / rk.dt, "compiled RK4": t_rk4 / rk.dt,
                 "compiled HHT": t_hht / hh.dt}
     print(f"# ancfpipe runtime benchmark\n\nmachine: {machine()}\n")

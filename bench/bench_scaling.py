@@ -33,7 +33,7 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_kernels import best_us, machine  # noqa: E402
-from bench_runtime import numpy_rhs  # noqa: E402
+from bench_runtime import numpy_rhs, numpy_rk4_step  # noqa: E402
 
 from ancfpipe import _core, dynamics, eigen, integrators, statics  # noqa: E402
 from ancfpipe.geometry import paper_l_pipe  # noqa: E402
@@ -69,14 +69,7 @@ def measure(n_el: int) -> dict:
     out["rk4"] = min(once(lambda: fo.rk4(y, 0.0, rk.dt, steps, watch, 100, 0, 0, 1e6))
                      for _ in range(3)) / steps * 1e6
 
-    def np_rk4(yy, h=rk.dt):
-        k1 = base(yy)
-        k2 = base(yy + 0.5 * h * k1)
-        k3 = base(yy + 0.5 * h * k2)
-        k4 = base(yy + h * k3)
-        return yy + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-
-    out["rk4_np"] = best_us(lambda: np_rk4(y), repeat=3)
+    out["rk4_np"] = best_us(lambda: numpy_rk4_step(base, y, rk.dt), repeat=3)
     step = dynamics.choose_step(model, q, integrator="genalpha")
     coef = integrators.coefficients("genalpha", 0.9)
     w = np.array([0, model.n_free], dtype=np.intp)
