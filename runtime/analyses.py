@@ -16,7 +16,7 @@ import math
 import os
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
@@ -766,16 +766,65 @@ def bifurcation(scene: Scene, model: Model, analysis: BifurcationAnalysis, outdi
     counts = {c: classes.count(c) for c in sorted(set(classes))}
     if progress is not None:
         progress("bifurcation: " + ", ".join(f"{c} {k}" for c, k in counts.items()))
+    error = _sweep_error(scene, model, spec, values, result, classes, progress)
     summary = {"parameter": a.parameter, "values": values.tolist(),
                "samples": [s.tolist() for s in samples], "record": a.record,
                "sampling": a.sampling, "checkpoints": os.fspath(folder),
                "classes": [_json_ready(_brief(v, i)) for v, i in zip(values, info)],
-               "class_counts": counts}
+               "class_counts": counts, "error": error}
     lengths = [s.size for s in samples]
     arrays = {"values": values, "samples_flat": np.concatenate(samples),
               "samples_offsets": np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64),
               "classes": np.array(classes)}
     return summary, arrays, pngs
+
+
+def _sweep_error(scene: Scene, model: Model, spec: PointSpec, values: np.ndarray, result,
+                 classes: list[str], progress: Progress | None) -> dict:
+    """Bifurcation ``error``: with numerics.error_estimate the temporal error of the samples
+    at one value, the periodic (or static) one with the fewest steps per forcing period (the
+    largest omega; u sweeps: the largest u), by running it at the sweep's step h and at h / 2
+    from the same start: max |S(h) - S(h / 2)| 2^p / (2^p - 1), p the integrator's order
+    (absolute, dimensionless length). Not per value: the others' errors are not estimated.
+    Chaotic and quasi-periodic values are skipped (pointwise errors mean nothing there)."""
+    from .dynamics import step_for
+    from .integrators import ORDER
+
+    t0 = time.perf_counter()
+    a, num = spec.analysis, scene.numerics
+    how = [f"samples: {num.integrator}; per value not estimated"]
+    if not num.error_estimate:
+        return _error_entry(how, t0, samples=NOT_ESTIMATED)
+    if num.tolerance is not None:
+        return _error_entry(how, t0, samples=f"not estimated: the adaptive integrator meets "
+                            f"numerics.tolerance = {num.tolerance:g} per value (relative)")
+    ok = [i for i, c in enumerate(classes) if c.startswith("period") or c == "static"]
+    if not ok:
+        return _error_entry(how, t0, samples="not estimated: no periodic or static value "
+                            "(pointwise errors of chaotic or quasi-periodic samples mean nothing)")
+    i = ok[-1]  # values ascend: the largest omega (fewest steps per period) or u
+    warm = result.states[i - 1] if a.warm_start and i > 0 else None
+    n = model.n_free
+    q_eq = spec.q_eq if a.parameter == "omega" else np.asarray(result.states[i])[1:1 + n]
+    with model.at(**{a.parameter: float(values[i])}):
+        period = 2 * math.pi / float(values[i]) if a.parameter == "omega" else None
+        h = step_for(num, model, q_eq, num.dt, period).dt
+    if progress is not None:
+        progress(f"bifurcation: error estimate, {a.parameter} = {values[i]:g} at dt = {h:.3g} "
+                 "and dt / 2")
+    runs = []
+    for k, dt in enumerate((h, 0.5 * h)):
+        sp = replace(spec, numerics=replace(num, dt=dt), token=f"{spec.token}/error{k}")
+        runs.append(np.asarray(sweep_point(sp, float(values[i]), warm)[0], dtype=float))
+    p = 2.0 ** ORDER[num.integrator]
+    how.append(f"samples: the value {a.parameter} = {values[i]:g} run at dt = {h:.4g} and "
+               f"dt / 2 from the same start, max |S(dt) - S(dt / 2)| 2^p / (2^p - 1), "
+               f"p = {ORDER[num.integrator]}")
+    if runs[0].shape != runs[1].shape:
+        return _error_entry(how, t0, samples="not estimated: the two runs give different "
+                            "numbers of samples (peaks)", at=float(values[i]))
+    err = float(np.abs(runs[0] - runs[1]).max(initial=0.0)) * p / (p - 1.0)
+    return _error_entry(how, t0, samples=err, at=float(values[i]), dt=h)
 
 
 def _point_classes(model: Model, a: BifurcationAnalysis, values: np.ndarray,
@@ -882,6 +931,7 @@ def continuation(scene: Scene, model: Model, analysis, outdir: Path,
     amp = np.array([p.amplitude for p in pts])
     stable = np.array([p.floquet["stable"] for p in pts])
     summary = _json_ready({**branch.to_dict(), "hopf": hopf_fit(branch, len(a.eps))})
+    summary["error"] = _branch_error(scene, model, branch, branch.tol, HOPF_TOL, progress)
     pngs = []
     if plot:
         from . import plots_dynamics  # lazy: matplotlib only when plotting
@@ -928,6 +978,7 @@ def _forced_continuation(scene: Scene, model: Model, a, outdir: Path,
     amp = np.array([p.amplitude for p in pts])
     stable = np.array([p.floquet["stable"] for p in pts])
     summary = _json_ready({**branch.to_dict(), "u": u, "d0": model.params.d0})
+    summary["error"] = _branch_error(scene, model, branch, FORCED_TOL, None, progress)
     pngs = []
     if plot:
         from . import plots_dynamics  # lazy: matplotlib only when plotting
@@ -945,6 +996,56 @@ def _forced_continuation(scene: Scene, model: Model, a, outdir: Path,
               "y0": np.array([p.y0 for p in pts]),
               "multipliers": np.array([p.multipliers for p in pts])}
     return summary, arrays, pngs
+
+
+#: Newton tolerance of every point of a forced branch (continuation.forced_branch's default).
+FORCED_TOL = 1e-9
+
+
+def _branch_error(scene: Scene, model: Model, branch, tol: float, hopf_tol: float | None,
+                  progress: Progress | None) -> dict:
+    """Continuation ``error``: always the Newton tolerance of every point (relative residual of
+    the period map), the largest |test function| of the located bifurcations (a multiplier's
+    distance from its crossing) and, for the u branch, the Hopf point's bracket; with
+    numerics.error_estimate the temporal error of the last point's amplitude (and period,
+    u branch) by shooting it again at twice the RK4 steps per period, Richardson with order 4:
+    |Q(N) - Q(2N)| 16/15 (absolute, dimensionless). Else NOT_ESTIMATED."""
+    from .shooting import orbit_tip, shoot
+
+    t0 = time.perf_counter()
+    forced = hasattr(branch, "stop_reason")
+    located = [abs(b["test"]) for b in branch.bifurcations
+               if b.get("located") and b.get("test") is not None]
+    how = [f"points: Newton on the RK4 period map ({branch.steps} steps per period) to a "
+           f"relative residual of {tol:g}",
+           "bifurcation_test: largest |test function| at a located bifurcation"]
+    fields = {"newton_tol": tol, "bifurcation_test": max(located) if located else None,
+              "steps_per_period": branch.steps}
+    if hopf_tol is not None:
+        fields["hopf_bracket"] = hopf_tol
+        how.append("hopf_bracket: the stability scan's bracket of u_cr, where the branch starts")
+    if not scene.numerics.error_estimate or not branch.points:
+        fields["amplitude"] = NOT_ESTIMATED
+        return _error_entry(how, t0, **fields)
+    last = branch.points[-1]
+    if progress is not None:
+        progress("continuation: error estimate, the last point at twice the steps per period")
+    if forced:
+        model.set(omega=float(last.p))
+        orbit = shoot(model, last.y0, steps=2 * branch.steps)
+    else:
+        model.set(u=float(last.u))
+        orbit = shoot(model, last.y0, period=last.period, steps=2 * branch.steps)
+        fields["period"] = abs(orbit.period - last.period) * 16.0 / 15.0
+    _, tip = orbit_tip(model, orbit)
+    fine = 0.5 * float(np.ptp(tip[:, 0]))
+    fields["amplitude"] = abs(fine - last.amplitude) * 16.0 / 15.0
+    fields["at"] = float(last.p if forced else last.u)
+    how.append(f"amplitude{'' if forced else ', period'}: the last point (at "
+               f"{'omega' if forced else 'u'} = {fields['at']:.6g}) shot again at "
+               f"{2 * branch.steps} steps per period (Newton to 1e-10), |Q(N) - Q(2N)| 16/15 "
+               "(RK4, order 4), which holds the point's Newton error as well as the temporal one")
+    return _error_entry(how, t0, **fields)
 
 
 #: Analysis name -> function, as in the scene's [analysis.*] tables.

@@ -62,6 +62,8 @@ class CycleBranch:
     omega_cr: float
     points: list[CyclePoint] = field(default_factory=list)
     bifurcations: list[dict] = field(default_factory=list)
+    steps: int = 0  # RK4 steps per period of every point's period map
+    tol: float = 0.0  # Newton tolerance of every point (relative residual)
 
     def to_dict(self) -> dict:
         return {"u_cr": self.u_cr, "omega_cr": self.omega_cr,
@@ -157,7 +159,7 @@ def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
     e = v.real / np.linalg.norm(v.real)
     T_cr = 2 * math.pi / omega_cr
     steps = int(math.ceil(T_cr / choose_step(model, q_eq).dt))
-    branch = CycleBranch(u_cr, omega_cr)
+    branch = CycleBranch(u_cr, omega_cr, steps=steps, tol=tol)
     X_list = []
     for a in eps:
         guess = (np.r_[y_eq + a * v.real / (e @ v.real), T_cr, u_cr] if not X_list

@@ -111,3 +111,38 @@ def test_new_keys_are_checked(tmp_path, extra, key):
     with pytest.raises(InputError) as info:
         ancfpipe.load(path)
     assert info.value.field == f"analysis.bifurcation.{key}"
+
+
+def test_sweep_error_estimate_is_the_samples_temporal_error(tmp_path):
+    """numerics.error_estimate: the samples' error at the largest periodic omega (70 here),
+    by the runs at the sweep's dt and dt / 2, against the true error of the dt run (a run at
+    dt / 4 as the reference, RK4: its own error is 16 times smaller). Measured on this
+    3-element pipe: estimate 9.2e-4, true 9.0e-4 (RK4 at 0.8 of its limit is not accurate
+    to more than 1e-3 here: the estimate shows it)."""
+    import dataclasses
+
+    from ancfpipe.sweep_point import sweep_point
+
+    scene, res = _run(tmp_path, "[numerics]\nerror_estimate = true\n")
+    err = res.summary["error"]
+    assert err["at"] == 70.0
+    spy = {}
+    import ancfpipe.analyses as an
+
+    model = scene.model()
+    q = an._equilibrium(scene, model, 5.0, None)[model.free]
+    base = an.PointSpec(token="t", pipe=model.pipe, supports=tuple(model.supports),
+                        params=model.params, flow=model.flow, base=model.base,
+                        gauss_points=model.gauss_points, analysis=scene.analyses["bifurcation"],
+                        numerics=scene.numerics, perturb=an._sweep_perturbation(scene, model),
+                        q_eq=q)
+    warm = None
+    for v in (20.0, 45.0):  # the state the sweep hands to omega = 70
+        _, warm = sweep_point(base, v, warm)
+    for k, dt in enumerate((err["dt"], err["dt"] / 4)):
+        sp = dataclasses.replace(base, numerics=dataclasses.replace(scene.numerics, dt=dt),
+                                 token=f"t{k}")
+        spy[k] = np.asarray(sweep_point(sp, 70.0, warm)[0])
+    true = float(np.abs(spy[0] - spy[1]).max())
+    assert true > 1e-5  # a real error, not round-off
+    assert 1 / 3 <= err["samples"] / true <= 3, (err["samples"], true)

@@ -18,6 +18,8 @@ SCENE = """
 """ + COARSE_L_GEOMETRY + """[parameters]
 beta = 0.5
 Pi0 = 1e4
+[numerics]
+error_estimate = true
 [analysis.continuation]
 u_max = 9.0
 u_stop = 7.6
@@ -38,6 +40,12 @@ def test_reduced_branch_from_the_hopf_point(tmp_path):
     res = scene.run(tmp_path / "out").continuation
     st = eigen.stability(scene.model(), u_max=9.0, tol=1e-6)
     assert res.u_cr == pytest.approx(st.u_cr, abs=2e-6)
+    # the error entry: the points' Newton tolerance and the Hopf bracket always; with the
+    # switch the last point shot again at twice the steps (measured: amplitude 9.0e-9, the
+    # Newton tolerance 1e-8 of the points; period 1.8e-11: RK4 at 0.8 of its limit)
+    err = res.error
+    assert err["newton_tol"] == 1e-8 and err["hopf_bracket"] == 1e-6
+    assert 0.0 < err["amplitude"] < 1e-7 and 0.0 <= err["period"] < 1e-9
     s = res.summary
     assert s["period_cr"] == pytest.approx(2 * math.pi / st.omega_cr, rel=1e-9)
     assert abs(s["hopf"]["u0"] - res.u_cr) < 1e-3
@@ -94,6 +102,9 @@ def test_forced_branch_in_omega_from_a_scene(tmp_path):
     s = res.summary
     assert s["parameter"] == "omega" and s["stop_reason"] == "omega = 24 reached"
     assert s["bifurcations"] == [] and all(p["stable"] for p in s["points"])
+    # without numerics.error_estimate: the points' Newton tolerance, no temporal estimate
+    assert s["error"]["newton_tol"] == 1e-9 and s["error"]["bifurcation_test"] is None
+    assert s["error"]["amplitude"].startswith("not estimated")
     omega = res.arrays["omega"]
     assert omega[0] == 14.0 and omega[-1] == pytest.approx(24.0, abs=1e-12)
     m = Model(paper_l_pipe(1), (Support(0, "clamped"),),
