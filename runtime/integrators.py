@@ -28,6 +28,8 @@ LOCAL_PER_TOLERANCE = 0.2  # local atol = this * tolerance * tip range (u = 8: e
 #: (range -> 0) drove the local tolerance to zero and the run to its step limit (580 s at u = 5).
 RANGE_FLOOR = 1e-3
 ORDER = {"genalpha": 2, "hht": 2, "newmark": 2, "rk4": 4}
+#: Largest cut of the local tolerance per retry when the estimate misses the tolerance.
+MAX_CUT = 8.0
 # rho_inf for which the local error control works (u = 8 limit cycle, tolerance 1e-3: 7000
 # steps for 0.5..0.92; 0.95 and 1 (Newmark): 200000, the estimate then sees the barely damped
 # axial modes in a_{n+1} - a_n; 0: 740000, a_n lags the acceleration by a whole step)
@@ -323,12 +325,18 @@ def integrate(model: Model, y0: np.ndarray, t_end: float, *, t0: float = 0.0,
         for _ in range(2):
             if not estimate or err["max"] <= tolerance:
                 break
-            cut = max(2.0, (err["max"] / (0.5 * tolerance)) ** 1.5)
+            # at most MAX_CUT per retry (twice the steps): on a chaotic motion the two runs
+            # part and the estimate never falls, and an uncapped cut made one run take hours
+            cut = min(MAX_CUT, max(2.0, (err["max"] / (0.5 * tolerance)) ** 1.5))
             Qa, atol = Q, atol / cut
             r, Q = go(dt, atol)
             err = _relative_errors(Q, Qa, cut ** (2.0 / 3.0) - 1.0)
         err["how"] = ("Richardson from two runs at local tolerances atol and atol * r: "
                       "|Q(atol) - Q(r atol)| / (r^(2/3) - 1)")
+        if estimate and err["max"] > tolerance:
+            err["how"] += (f"; the tolerance {tolerance:g} is NOT met after "
+                           f"{work['runs']} runs (a chaotic motion's runs part, so no "
+                           "step meets a pointwise tolerance there)")
     tip = r["watched"][:, :2] + 0.0
     rate = r["watched"][:, 2:]
     keep = r["strobe_t"] >= record_from - 1e-12
