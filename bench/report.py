@@ -868,11 +868,43 @@ def horizon_between(a: Run, b: Run, grid: float) -> float | None:
     return acc.predictability_horizon(common * grid, ta[ia], tb[ib])
 
 
+def resampled(case: Case, run: Run) -> Run:
+    """The run's tip on the case's common grid (spacing grid / dense), cubic Hermite in (tip,
+    rate) between its samples, the rate linearly: the frequency of every run is taken on the
+    same sample times, so the spectral peak's dependence on the sampling cancels and what
+    remains is the integrator's error (on each run's own samples, RK4's frequency "error" at
+    dt = 2e-4 was 9.2e-8 of sampling against 4.6e-10 of integration). The extremes stay on
+    each run's own samples (Hermite-refined there): on the coarser common grid the stiff
+    axial wiggles, which RK4 near its limit dephases, alias into them."""
+    h = case.grid / case.dense
+    t = np.arange(0, int(math.floor(run.t[-1] / h + 1e-9)) + 1) * h
+    t = t[t >= run.t[0] - 1e-12]
+    i = np.clip(np.searchsorted(run.t, t, side="right") - 1, 0, run.t.size - 2)
+    t0, t1 = run.t[i], run.t[i + 1]
+    dt = (t1 - t0)[:, None]
+    s_ = ((t - t0) / (t1 - t0))[:, None]
+    x0, x1, v0, v1 = run.tip[i], run.tip[i + 1], run.rate[i], run.rate[i + 1]
+    tip = ((2 * s_**3 - 3 * s_**2 + 1) * x0 + (s_**3 - 2 * s_**2 + s_) * dt * v0
+           + (-2 * s_**3 + 3 * s_**2) * x1 + (s_**3 - s_**2) * dt * v1)
+    rate = (1 - s_) * v0 + s_ * v1
+    return Run(run.integrator, run.setting, t, tip, rate, run.wall, run.steps, run.newton,
+               run.status, run.t_reached)
+
+
+def scored_quantities(case: Case, run: Run) -> dict:
+    """case.quantities of a run, the frequency on the common grid (``resampled``)."""
+    q = case.quantities(run)
+    if "frequency" in q:
+        q["frequency"] = case.quantities(resampled(case, run))["frequency"]
+    return q
+
+
 def score(case: Case, run: Run, ref: dict) -> None:
-    """Quantities of a run and their errors against the reference's (relative where listed)."""
+    """Quantities of a run (``scored_quantities``) and their errors against the reference's
+    (relative where listed)."""
     if run.status != "ok":
         return
-    run.quantities = case.quantities(run)
+    run.quantities = scored_quantities(case, run)
     for k, v in run.quantities.items():
         r = np.asarray(ref[k])
         v = np.asarray(v)
@@ -887,8 +919,8 @@ def work_precision(quick: bool) -> dict:
     results = {}
     for case in make_cases(quick):
         ref, check = reference_run(case, quick)
-        ref_q = case.quantities(ref)
-        check_q = case.quantities(check)
+        ref_q = scored_quantities(case, ref)
+        check_q = scored_quantities(case, check)
         ref_err = {k: float(np.max(np.abs(np.asarray(check_q[k]) - ref_q[k])))
                    / (float(np.max(np.abs(ref_q[k]))) if k in case.relative else 1.0)
                    for k in ref_q}
@@ -1102,8 +1134,12 @@ def temporal_estimators(results: dict, quick: bool) -> list:
             q = est.quantities
             value = case.measures({k: e.value for k, e in q.items()})
             ext = case.measures({k: e.extrapolated for k, e in q.items()})
+            # the true error of the dt run, scored as the work-precision runs are (the same
+            # step and start, on the common grid)
+            same = run_rk4(case, dt) if integ == "rk4" else run_hht(case, dt, alpha)
+            truth = scored_quantities(case, same) if same.status == "ok" else value
             for name in value:
-                true = float(np.max(np.abs(np.asarray(value[name]) - ref_q[name])))
+                true = float(np.max(np.abs(np.asarray(truth[name]) - ref_q[name])))
                 if np.any(np.isnan(np.asarray(q[case.sources[name]].error))):
                     e = None  # after the predictability horizon: no pointwise estimate
                 else:  # Richardson of the measure itself (the measures are linear)
