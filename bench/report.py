@@ -1620,15 +1620,6 @@ def reading(rep: "Report", wp: dict, stiff: dict, spatial: dict, checks: list) -
               "step being set by accuracy, not by the axial modes: the cheapest run meeting 1e-3 "
               f"is {_describe(any3)}.",
               any3 is not None and _family(any3.integrator) in ("HHT", "genalpha"))
-    for key in ("limit_cycle", "forced"):
-        g = [r for r in wp.get(key, {}).get("runs", []) if r.integrator == "genalpha"
-             and r.status == "ok" and r.setting == 1e-3]
-        if g:
-            true = tolerance_met(wp[key]["case"], wp[key], g[0])
-            judge(f"numerics.tolerance = 1e-3 is met on the {key.replace('_', ' ')} case: true "
-                  "errors " + ", ".join(f"{n} {fmt(v, 2)}" for n, v in true.items())
-                  + f" ({fmt(g[0].wall, 2)} s with its estimate run, {g[0].steps} steps).",
-                  max(true.values()) <= 1e-3)
         r = rk4_at("limit_cycle")
         if r is not None:
             judge("RK4 at (about 0.8 of) its stability limit is far more accurate than a summary "
@@ -1644,6 +1635,15 @@ def reading(rep: "Report", wp: dict, stiff: dict, spatial: dict, checks: list) -
         judge("For a forced steady state (stroboscopic samples to 1e-6) HHT at a step dividing "
               f"the period is the cheapest: {_describe(c)}.",
               c is not None and _family(c.integrator) == "HHT")
+    for key in ("limit_cycle", "forced"):
+        g = [r for r in wp.get(key, {}).get("runs", []) if r.integrator == "genalpha"
+             and r.status == "ok" and r.setting == 1e-3]
+        if g:
+            true = tolerance_met(wp[key]["case"], wp[key], g[0])
+            judge(f"numerics.tolerance = 1e-3 is met on the {key.replace('_', ' ')} case: true "
+                  "errors " + ", ".join(f"{n} {fmt(v, 2)}" for n, v in true.items())
+                  + f" ({fmt(g[0].wall, 2)} s with its estimate run, {g[0].steps} steps).",
+                  max(true.values()) <= 1e-3)
     dop = [(k, r) for k in wp for r in wp[k]["runs"] if r.integrator == "DOP853"]
     done = [(k, r) for k, r in dop if r.status == "ok"]
     if dop:
@@ -1732,9 +1732,13 @@ def reading(rep: "Report", wp: dict, stiff: dict, spatial: dict, checks: list) -
     lc = wp.get("limit_cycle", {}).get("runs", [])
     fo = wp.get("forced", {}).get("runs", [])
     advice = [
-        "**Periodic responses and sweeps** (limit cycles, forced steady states): HHT at the "
-        "step that meets the accuracy wanted, checked by step doubling "
-        "(accuracy.response_estimate). Measured: tip-X range to 1e-3 "
+        "**Periodic responses and sweeps** (limit cycles, forced steady states): "
+        "`numerics.tolerance` with the adaptive generalized-alpha, which meets it and reports "
+        "its own error (tip-X range to 1e-3: "
+        f"{_describe(cheapest(lc, 'tip-X range', 1e-3, 'genalpha'), 'genalpha')}; forced "
+        f"amplitude to 1e-3: {_describe(cheapest(fo, 'amplitude', 1e-3, 'genalpha'), 'genalpha')}"
+        "), or HHT at a fixed step that meets the accuracy wanted, checked by step doubling "
+        "(`--error-estimate`). Measured: tip-X range to 1e-3 "
         f"{_describe(cheapest(lc, 'tip-X range', 1e-3, 'HHT'), 'HHT')}, to 1e-6 "
         f"{_describe(cheapest(lc, 'tip-X range', 1e-6, 'HHT'), 'HHT')}; forced amplitude to "
         f"1e-3 {_describe(cheapest(fo, 'amplitude', 1e-3, 'HHT'), 'HHT')}, stroboscopic "
