@@ -931,7 +931,7 @@ def continuation(scene: Scene, model: Model, analysis, outdir: Path,
     amp = np.array([p.amplitude for p in pts])
     stable = np.array([p.floquet["stable"] for p in pts])
     summary = _json_ready({**branch.to_dict(), "hopf": hopf_fit(branch, len(a.eps))})
-    summary["error"] = _branch_error(scene, model, branch, branch.tol, HOPF_TOL, progress)
+    summary["error"] = _branch_error(scene, model, branch, HOPF_TOL, progress)
     pngs = []
     if plot:
         from . import plots_dynamics  # lazy: matplotlib only when plotting
@@ -978,7 +978,7 @@ def _forced_continuation(scene: Scene, model: Model, a, outdir: Path,
     amp = np.array([p.amplitude for p in pts])
     stable = np.array([p.floquet["stable"] for p in pts])
     summary = _json_ready({**branch.to_dict(), "u": u, "d0": model.params.d0})
-    summary["error"] = _branch_error(scene, model, branch, FORCED_TOL, None, progress)
+    summary["error"] = _branch_error(scene, model, branch, None, progress)
     pngs = []
     if plot:
         from . import plots_dynamics  # lazy: matplotlib only when plotting
@@ -998,11 +998,7 @@ def _forced_continuation(scene: Scene, model: Model, a, outdir: Path,
     return summary, arrays, pngs
 
 
-#: Newton tolerance of every point of a forced branch (continuation.forced_branch's default).
-FORCED_TOL = 1e-9
-
-
-def _branch_error(scene: Scene, model: Model, branch, tol: float, hopf_tol: float | None,
+def _branch_error(scene: Scene, model: Model, branch, hopf_tol: float | None,
                   progress: Progress | None) -> dict:
     """Continuation ``error``: always the Newton tolerance of every point (relative residual of
     the period map), the largest |test function| of the located bifurcations (a multiplier's
@@ -1010,10 +1006,12 @@ def _branch_error(scene: Scene, model: Model, branch, tol: float, hopf_tol: floa
     numerics.error_estimate the temporal error of the last point's amplitude (and period,
     u branch) by shooting it again at twice the RK4 steps per period, Richardson with order 4:
     |Q(N) - Q(2N)| 16/15 (absolute, dimensionless). Else NOT_ESTIMATED."""
+    from .continuation import MapBranch
     from .shooting import orbit_tip, shoot
 
     t0 = time.perf_counter()
-    forced = hasattr(branch, "stop_reason")
+    forced = isinstance(branch, MapBranch)  # else the limit cycle's CycleBranch in u
+    tol = branch.tol
     located = [abs(b["test"]) for b in branch.bifurcations
                if b.get("located") and b.get("test") is not None]
     how = [f"points: Newton on the RK4 period map ({branch.steps} steps per period) to a "

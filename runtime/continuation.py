@@ -327,6 +327,7 @@ class MapBranch:
     bifurcations: list[dict] = field(default_factory=list)
     stop_reason: str = ""
     steps: int = 0  # RK4 steps per period of the map (fixed along the branch)
+    tol: float = 0.0  # Newton tolerance of every point (relative residual)
 
     def to_dict(self) -> dict:
         return {"parameter": self.parameter,
@@ -507,7 +508,7 @@ def continue_map(pmap: PeriodMap, y0: np.ndarray, p0: float, p_stop: float, step
                 f"no periodic orbit found at {parameter} = {p0:g}, neither from the given "
                 f"start ({err}) nor from {what} ({again}); start where the response is "
                 "simpler (another start value) or after a longer transient") from None
-    branch = MapBranch(parameter)
+    branch = MapBranch(parameter, tol=tol)
     t = _tangent(Phi, dp, direction * grad_p)
 
     def point(X, Phi, it):

@@ -191,6 +191,7 @@ def _supports(top: _Table, pipe: Pipe) -> tuple[tuple[Support, ...], DofMap]:
                 Support(pipe.tip_node, t.string("end", "free", kinds))]
     owner = {0: ("supports.start", supports[0].kind),
              pipe.tip_node: ("supports.end", supports[1].kind)}
+    fields = ["supports.start", "supports.end"]
     for path, item in t.items("intermediate", []):
         s = _Table(item, path, top.source, ("node", "type"))
         node = s.integer("node", ge=0)
@@ -201,12 +202,11 @@ def _supports(top: _Table, pipe: Pipe) -> tuple[tuple[Support, ...], DofMap]:
         if node in owner and owner[node][1] != kind:
             raise s.error("node", f"node {node} already has the {owner[node][1]!r} support of "
                           f"{owner[node][0]}", "give one support per node")
-        owner.setdefault(node, (f"{path}.type", kind))
+        owner.setdefault(node, (path, kind))
         supports.append(Support(node, kind))
+        fields.append(f"{path}.type")
     try:
-        for sup in supports:  # a support that cannot be placed there, named by its key
-            sup.fixed_at(pipe, owner[sup.node][0])
-        dofmap = build_dofmap(pipe, supports)
+        dofmap = build_dofmap(pipe, supports, fields)
     except InputError as err:
         raise err.with_source(top.source) from None
     return tuple(supports), dofmap

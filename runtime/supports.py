@@ -207,12 +207,14 @@ def _check_held(pipe: Pipe, fixed: np.ndarray) -> None:
                      _suggestion(free))
 
 
-def build_dofmap(pipe: Pipe, supports: Sequence[Support]) -> DofMap:
+def build_dofmap(pipe: Pipe, supports: Sequence[Support],
+                 fields: Sequence[str] | None = None) -> DofMap:
     """Fix the coordinates held by the supports at their reference values.
 
     Args:
         pipe: The meshed pipe.
         supports: Supports; at most one kind per node (exact repeats are ignored).
+        fields: The input field naming each support in errors (default ``supports[i].kind``).
 
     Returns:
         The DofMap.
@@ -236,9 +238,10 @@ def build_dofmap(pipe: Pipe, supports: Sequence[Support]) -> DofMap:
                              f"node {sup.node} already has a {other!r} support (supports[{j}])",
                              "give one support per node (use clamped to fix everything)")
         kinds.setdefault(sup.node, (i, sup.kind))
-    fixed = np.array(sorted(4 * sup.node + k for sup in
-                            (Support(node, kind) for node, (_, kind) in kinds.items())
-                            for k in sup.fixed_at(pipe, f"supports[{kinds[sup.node][0]}].kind")),
+    names = list(fields) if fields is not None else [f"supports[{i}].kind"
+                                                     for i in range(len(supports))]
+    fixed = np.array(sorted(4 * node + k for node, (i, kind) in kinds.items()
+                            for k in Support(node, kind).fixed_at(pipe, names[i])),
                      dtype=np.intp)
     _check_held(pipe, fixed)
     free = np.setdiff1d(np.arange(pipe.n_coords), fixed)

@@ -40,8 +40,8 @@ KF = 10.0  # w1^2 of the straight cantilever is 12.4: the shift is of the same s
 CF = 0.4  # decay rate cf/2 = 0.2: a tenth of mode 1's frequency (3.5), well underdamped
 TIMEOUT = 600  # s, per step (derivation ~10 s, build ~30 s on an idle machine)
 
-# Run by the patched build: every figure the test checks, as JSON on stdout.
-PROBE = r"""
+# The imports every probe starts with.
+PROBE_HEAD = r"""
 import json, sys
 import numpy as np
 import ancfpipe
@@ -49,6 +49,10 @@ from ancfpipe import _core, dynamics, eigen
 from ancfpipe.geometry import paper_l_pipe, straight_pipe
 from ancfpipe.model import Model, Parameters
 from ancfpipe.supports import Support
+"""
+
+# Run by the patched build: every figure the test checks, as JSON on stdout.
+PROBE = PROBE_HEAD + r"""
 
 kf = float(sys.argv[1])
 out = {"module": ancfpipe.__file__, "parameters": [n for n, _, _ in _core.parameters()]}
@@ -102,14 +106,7 @@ print(json.dumps(out))
 
 
 # Run by the build with the viscous foundation.
-DAMPED_PROBE = r"""
-import json, sys
-import numpy as np
-import ancfpipe
-from ancfpipe import _core, dynamics, eigen
-from ancfpipe.geometry import paper_l_pipe, straight_pipe
-from ancfpipe.model import Model, Parameters
-from ancfpipe.supports import Support
+DAMPED_PROBE = PROBE_HEAD + r"""
 
 cf = float(sys.argv[1])
 out = {"module": ancfpipe.__file__, "parameters": [n for n, _, _ in _core.parameters()]}
