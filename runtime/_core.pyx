@@ -828,3 +828,4 @@ cdef inline int _check_signals(long s) except -1 nogil:
 include "_integrate.pxi"
 include "_variational.pxi"
 include "_arnoldi.pxi"
+include "_band.pxi"

@@ -21,7 +21,7 @@ import numpy as np
 
 from . import _core
 from . import defaults as D
-from .errors import InputError
+from .errors import ComputationError, InputError, param
 from .geometry import Pipe
 from .supports import DofMap, Support, build_dofmap
 
@@ -251,13 +251,11 @@ class Model:
     # -- stepping -------------------------------------------------------------------------
     def first_order(self) -> _core.FirstOrder:
         """The compiled right-hand side y' = f(t, y), y = [q_free, qd_free] (eq. 5)."""
-        from scipy.linalg import cholesky_banded
-
         f = self._free
         M = self._mass[np.ix_(f, f)]
         kb = band_width(self.pipe, f)
         if self._mass_chol is None:  # M is constant: factorised once per model
-            self._mass_chol = np.ascontiguousarray(cholesky_banded(to_band(M, kb, upper=True)))
+            self._mass_chol = _band_cholesky(to_band(M, kb, upper=True), self.gauss_points)
         bands = ()
         if self._asm.has_nc and self._asm.nc_linear:  # f_nc = K q + C qd: from band storage
             K, C = self.flow_stiffness(), self.gyroscopic()
@@ -269,6 +267,18 @@ class Model:
         return _core.FirstOrder(self._asm, np.array(f, dtype=np.intp),
                                 np.array(self.full(self.q0[f]), dtype=float), self._mass_chol,
                                 to_band(M, kb), *bands)
+
+
+def _band_cholesky(ub: np.ndarray, gauss_points: int) -> np.ndarray:
+    """Upper band Cholesky factor of the mass matrix (_core.band_cholesky), or a
+    ComputationError naming the fix when under-integration leaves it indefinite."""
+    try:
+        return _core.band_cholesky(ub)
+    except ValueError as err:
+        raise ComputationError(
+            f"the mass matrix is {str(err).removeprefix('the matrix is ')}: "
+            f"{param('gauss_points')} = {gauss_points} under-integrates it; use "
+            f"{param('gauss_points')} = 5 (the default)") from None
 
 
 def band_width(pipe: Pipe, free: np.ndarray) -> int:

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _core
 from . import defaults as D
 from .errors import ComputationError, param
 from .model import Model
@@ -46,8 +47,8 @@ RCOND_MIN = np.finfo(float).eps
 
 
 class SingularTangent(ComputationError):
-    """The tangent stiffness is singular: LAPACK found an exact zero pivot, or its reciprocal
-    condition number is below RCOND_MIN (where scipy would warn LinAlgWarning)."""
+    """The tangent stiffness is singular: an exact zero pivot, or a reciprocal condition
+    number below RCOND_MIN (where scipy would warn LinAlgWarning)."""
 
 
 @dataclass(frozen=True)
@@ -103,36 +104,30 @@ class NewtonResult:
         return self.history[-1] / self.scale
 
 
-def factorise(K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """LU factors (lu, 0-based pivots) of a tangent stiffness; raises SingularTangent (an
-    exact zero pivot, or a reciprocal condition number below RCOND_MIN).
+def factorise(K: np.ndarray) -> _core.BandLU:
+    """LU factors of a tangent stiffness (banded, partial pivoting: _core.BandLU); raises
+    SingularTangent (an exact zero pivot, or a reciprocal condition number, estimated as
+    LAPACK dgecon does, below RCOND_MIN).
 
-    LAPACK dgetrf and dgecon called directly (scipy.linalg.lu_factor's checks and wrappers
-    cost more than the factorisation at these sizes).
+    Compiled, so that a run imports no scipy.linalg (100 ms) and a factorisation costs
+    O(n kb^2) instead of dense LAPACK's O(n^3).
     """
-    from scipy.linalg.lapack import dgecon, dgetrf  # here, not at import: the CLI's start
-
     if not np.all(np.isfinite(K)):
         raise SingularTangent("the tangent stiffness K_u + K_T has non-finite entries")
-    lu, piv, info = dgetrf(K)
-    if info > 0:
+    lu = _core.BandLU(np.ascontiguousarray(K, dtype=float))
+    if lu.zero_pivot:
         raise SingularTangent("the tangent stiffness K_u + K_T is singular (exactly zero "
-                              f"pivot in column {info})")
-    rcond = float(dgecon(lu, float(np.abs(K).sum(axis=0).max()), norm="1")[0])
+                              f"pivot in column {lu.zero_pivot})")
+    rcond = lu.rcond()
     if not rcond >= RCOND_MIN:
         raise SingularTangent("the tangent stiffness K_u + K_T is singular to machine "
                               f"precision (reciprocal condition number {rcond:.1e})")
-    return lu, piv
+    return lu
 
 
-def lu_solve(lu: tuple[np.ndarray, np.ndarray], b: np.ndarray) -> np.ndarray:
-    """x with K x = b from ``factorise``'s factors (LAPACK dgetrs)."""
-    from scipy.linalg.lapack import dgetrs
-
-    x, info = dgetrs(lu[0], lu[1], b)
-    if info != 0:
-        raise ValueError(f"dgetrs: illegal argument {-info}")
-    return x
+def lu_solve(lu: _core.BandLU, b: np.ndarray) -> np.ndarray:
+    """x with K x = b from ``factorise``'s factors."""
+    return lu.solve(b)
 
 
 def solve_tangent(K: np.ndarray, b: np.ndarray) -> np.ndarray:

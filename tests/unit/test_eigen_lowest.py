@@ -12,8 +12,12 @@ from ancfpipe import eigen
 from ancfpipe.scene import load_scene
 
 SCENES = Path(__file__).resolve().parents[2] / "runtime" / "scenes"
-#: Relative agreement asked of the two paths (their own round-off: about 1e-11 at 12 elements)
-AGREE = 1e-10
+#: Relative agreement asked of the two paths. Their own round-off is 1e-12..2e-10 at 12
+#: elements, and mostly the dense solve's: at u = 3 the lowest eigenvalue differs by 1.7e-10,
+#: and the dense one has 37 times the backward residual sigma_min / sigma_max of
+#: lambda^2 M + lambda C + K (6e-17 against 1.7e-18); a 1e-14 change of the equilibrium
+#: moved the difference from 8e-12 to that.
+AGREE = 1e-9
 
 
 def _model(name: str):
