@@ -20,7 +20,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP) $(BUILT)
 
 # the compiled core is rebuilt (without reinstalling) when its sources are newer than it
-CORE_SOURCES := runtime/_core.pyx $(wildcard runtime/*.pxi generated/*.c generated/*.h generated/*.pxd)
+CORE_SOURCES := runtime/_core.pyx $(wildcard runtime/*.pxi runtime/*.h generated/*.c generated/*.h generated/*.pxd)
 $(BUILT): $(STAMP) $(CORE_SOURCES)
 	@if [ -f $(BUILT) ] && [ -z "$$(find $(CORE_SOURCES) -newer $(BUILT))" ]; then touch $(BUILT); \
 	else $(MAKE) build; fi

@@ -324,11 +324,15 @@ cdef class Assembly:
 
     cdef void _band_add(self, const ap_kernel_info **ks, const double *q, const double *qd,
                         double coeff, const Py_ssize_t *pos, int kb, int nf,
-                        double *J) noexcept nogil:
+                        double *J, bint rows=False) noexcept nogil:
         """J += coeff * the matrix kernels ks[e] on the free coordinates (pos[i] >= 0), in
-        band storage J[(kb + i - j) * nf + j]."""
+        band storage J[(kb + i - j) * nf + j], or with ``rows`` in row band storage
+        J[i * (2 kb + 1) + kb + j - i]."""
         cdef double buf[64]
         cdef int e, a, b, ia, jb
+        cdef long off = kb if rows else <long> kb * nf
+        cdef long si = 2 * kb if rows else nf
+        cdef long sj = 1 if rows else 1 - nf
         for e in range(self.n_el):
             if ks[e] == NULL:
                 continue
@@ -340,7 +344,7 @@ cdef class Assembly:
                 for b in range(8):
                     jb = pos[self.dofs[e, b]]
                     if jb >= 0:
-                        J[(kb + ia - jb) * nf + jb] += coeff * buf[8 * a + b]
+                        J[off + ia * si + jb * sj] += coeff * buf[8 * a + b]
 
     cdef inline const ap_kernel_info **_part(self, int j) noexcept nogil:
         return &self.parts[j * self.n_el]
@@ -452,6 +456,33 @@ cdef inline void _band_matvec_add(const double *ab, int kb, int n, const double 
         y[i] += s
 
 
+cdef extern from "_rows.h" nogil:
+    void _rows_lu "ap_rows_lu" (double *J, int kb, int n) noexcept
+    void _rows_lu_solve "ap_rows_lu_solve" (const double *J, int kb, int n,
+                                            double *x) noexcept
+    void _rows_matvec_add "ap_rows_matvec_add" (const double *rb, int kb, int n,
+                                                const double *x, double *y) noexcept
+    void _rows_matvec2_add "ap_rows_matvec2_add" (const double *ra, const double *x,
+                                                  const double *rc, const double *z, int kb,
+                                                  int n, double *y) noexcept
+
+
+
+
+def rows_of_band(double[:, ::1] ab):
+    """Row band storage (n, 2 kb + 1), rb[i, kb + j - i] = A[i, j], of a band-stored ab
+    ((2 kb + 1, n), ab[kb + i - j, j] = A[i, j]); entries outside the matrix are 0."""
+    cdef int rows = ab.shape[0], n = ab.shape[1], kb = (ab.shape[0] - 1) // 2, i, k, j
+    out = np.zeros((n, rows))
+    cdef double[:, ::1] rb = out
+    for i in range(n):
+        for k in range(rows):
+            j = i - kb + k
+            if 0 <= j < n:
+                rb[i, k] = ab[kb + i - j, j]
+    return out
+
+
 cdef inline void _band_cholesky_solve(const double *ub, int kb, int n, double *x) noexcept nogil:
     """Solve U^T U x = b in place; U upper band ub[(kb + i - j) * n + j] (i <= j)."""
     cdef int i, j, j0, j1
@@ -468,40 +499,6 @@ cdef inline void _band_cholesky_solve(const double *ub, int kb, int n, double *x
         for j in range(i + 1, j1 + 1):
             s -= ub[(kb + i - j) * n + j] * x[j]
         x[i] = s / ub[kb * n + i]
-
-
-cdef inline void _band_lu(double *ab, int kb, int n) noexcept nogil:
-    """In-place LU without pivoting of a band matrix ab[(kb + i - j) * n + j] (diagonally
-    dominated here: the mass term dominates the HHT iteration matrix)."""
-    cdef int k, i, j, i1, j1
-    cdef double piv, lik
-    for k in range(n):
-        piv = ab[kb * n + k]
-        i1 = k + kb if k + kb < n - 1 else n - 1
-        for i in range(k + 1, i1 + 1):
-            lik = ab[(kb + i - k) * n + k] / piv
-            ab[(kb + i - k) * n + k] = lik
-            j1 = k + kb if k + kb < n - 1 else n - 1
-            for j in range(k + 1, j1 + 1):
-                ab[(kb + i - j) * n + j] -= lik * ab[(kb + k - j) * n + j]
-
-
-cdef inline void _band_lu_solve(const double *ab, int kb, int n, double *x) noexcept nogil:
-    """Solve L U x = b in place after _band_lu (L unit lower)."""
-    cdef int i, j, j0, j1
-    cdef double s
-    for i in range(n):
-        j0 = i - kb if i > kb else 0
-        s = x[i]
-        for j in range(j0, i):
-            s -= ab[(kb + i - j) * n + j] * x[j]
-        x[i] = s
-    for i in range(n - 1, -1, -1):
-        j1 = i + kb if i + kb < n - 1 else n - 1
-        s = x[i]
-        for j in range(i + 1, j1 + 1):
-            s -= ab[(kb + i - j) * n + j] * x[j]
-        x[i] = s / ab[kb * n + i]
 
 
 cdef class _Record:
@@ -567,6 +564,7 @@ cdef class FirstOrder:
     cdef Py_ssize_t[::1] free
     cdef double[::1] qfull, vfull, fel, load
     cdef double[:, ::1] mchol, cband, kband, mband, B
+    cdef double[:, ::1] mrow, krow, crow  # the same in row band storage (the loops' products)
     cdef Py_ssize_t[::1] pos
     cdef public int nf, kb
     cdef public bint banded
@@ -591,7 +589,9 @@ cdef class FirstOrder:
             if load is None or load.shape[0] != self.nf:
                 raise ValueError("load needs nf values")
             self.cband, self.kband, self.load = c_band, k_band, load
+            self.krow, self.crow = rows_of_band(k_band), rows_of_band(c_band)
         self.mchol, self.mband = mass_chol, m_band
+        self.mrow = rows_of_band(m_band)
         self.qfull = np.array(q_full0, dtype=float)
         self.vfull = np.zeros(asm.n)
         self.fel = np.zeros(asm.n)
@@ -666,20 +666,36 @@ cdef class FirstOrder:
     cdef void loads(self, double t, const double *q, const double *v, double *F) noexcept nogil:
         """F(q, v, t) = f_pot(q) + f_nc(q, v) + sum_j b_j g_j(p, t) on the free coordinates:
         every term of the residual of eq. (5) but M a."""
-        cdef int i, j, nf = self.nf
-        cdef double g
+        cdef int i, nf = self.nf
+        self.potential(q, F)
+        if self.asm.has_nc and not self.banded:
+            for i in range(nf):
+                self.vfull[self.free[i]] = v[i]
+            memset(&self.fel[0], 0, self.asm.n * sizeof(double))
+            self.asm._vector_add(self.asm._part(NC_F), &self.qfull[0], &self.vfull[0],
+                                 &self.vfull[0], t, &self.fel[0])
+            for i in range(nf):
+                F[i] += self.fel[self.free[i]]
+        self.state_free(t, F)
+        if self.banded:
+            _rows_matvec2_add(&self.krow[0, 0], q, &self.crow[0, 0], v, self.kb, nf, F)
+
+    cdef void potential(self, const double *q, double *F) noexcept nogil:
+        """F = f_pot(q) on the free coordinates (leaves q in qfull)."""
+        cdef int i, nf = self.nf
         for i in range(nf):
             self.qfull[self.free[i]] = q[i]
         memset(&self.fel[0], 0, self.asm.n * sizeof(double))
         self.asm._vector_add(self.asm._part(POT_F), &self.qfull[0], &self.vfull[0],
-                             &self.vfull[0], t, &self.fel[0])
-        if self.asm.has_nc and not self.banded:
-            for i in range(nf):
-                self.vfull[self.free[i]] = v[i]
-            self.asm._vector_add(self.asm._part(NC_F), &self.qfull[0], &self.vfull[0],
-                                 &self.vfull[0], t, &self.fel[0])
+                             &self.vfull[0], 0.0, &self.fel[0])
         for i in range(nf):
             F[i] = self.fel[self.free[i]]
+
+    cdef void state_free(self, double t, double *F) noexcept nogil:
+        """F += the terms of F that do not depend on the state: the fixed coordinates' pull
+        through the flow band (banded) and the time loads sum_j b_j g_j(p, t)."""
+        cdef int i, j, nf = self.nf
+        cdef double g
         if self.banded:
             for i in range(nf):
                 F[i] += self.load[i]
@@ -687,9 +703,6 @@ cdef class FirstOrder:
             g = self.asm.law[j](&self.asm.p[0], t)
             for i in range(nf):
                 F[i] += self.B[j, i] * g
-        if self.banded:
-            _band_matvec_add(&self.kband[0, 0], self.kb, nf, q, F)
-            _band_matvec_add(&self.cband[0, 0], self.kb, nf, v, F)
 
     cdef void tangent_band(self, const double *q, const double *v, double cm, double cc,
                            double ck, double *J) noexcept nogil:
@@ -717,6 +730,33 @@ cdef class FirstOrder:
                                &self.pos[0], kb, nf, J)
             self.asm._band_add(self.asm._part(NC_QD), &self.qfull[0], &self.vfull[0], cc,
                                &self.pos[0], kb, nf, J)
+
+    cdef void tangent_rows(self, const double *q, const double *v, double cm, double cc,
+                           double ck, double *J) noexcept nogil:
+        """tangent_band in row band storage (the stepping loops' iteration matrix)."""
+        cdef int i, kb = self.kb, nf = self.nf, rows = 2 * self.kb + 1
+        cdef const double *M = &self.mrow[0, 0]
+        cdef const double *K
+        cdef const double *C
+        if self.banded:
+            K, C = &self.krow[0, 0], &self.crow[0, 0]
+            for i in range(rows * nf):
+                J[i] = cm * M[i] + ck * K[i]
+                J[i] += cc * C[i]
+        else:
+            for i in range(rows * nf):
+                J[i] = cm * M[i]
+        for i in range(nf):
+            self.qfull[self.free[i]] = q[i]
+        self.asm._band_add(self.asm._part(POT_T), &self.qfull[0], &self.vfull[0], ck,
+                           &self.pos[0], kb, nf, J, True)
+        if self.asm.has_nc and not self.banded:
+            for i in range(nf):
+                self.vfull[self.free[i]] = v[i]
+            self.asm._band_add(self.asm._part(NC_Q), &self.qfull[0], &self.vfull[0], ck,
+                               &self.pos[0], kb, nf, J, True)
+            self.asm._band_add(self.asm._part(NC_QD), &self.qfull[0], &self.vfull[0], cc,
+                               &self.pos[0], kb, nf, J, True)
 
     def hht(self, double[::1] y0, double t0, double dt, long nsteps, Py_ssize_t[::1] watch,
             long watch_every, long snap_every, long record_from, double bound, double alpha,
@@ -757,11 +797,11 @@ cdef class FirstOrder:
                     # R = M a_new + (1 + alpha) F_{n+1} - alpha F_n
                     for i in range(n):
                         R[i] = (1.0 + alpha) * F[i] - alpha * G_old[i]
-                    _band_matvec_add(&self.mband[0, 0], self.kb, n, &a_new[0], &R[0])
-                    self.tangent_band(&q[0], &v[0], 1.0, (1.0 + alpha) * gam * h,
+                    _rows_matvec_add(&self.mrow[0, 0], self.kb, n, &a_new[0], &R[0])
+                    self.tangent_rows(&q[0], &v[0], 1.0, (1.0 + alpha) * gam * h,
                                       (1.0 + alpha) * bet * h2, &Jb[0])
-                    _band_lu(&Jb[0], self.kb, n)
-                    _band_lu_solve(&Jb[0], self.kb, n, &R[0])
+                    _rows_lu(&Jb[0], self.kb, n)
+                    _rows_lu_solve(&Jb[0], self.kb, n, &R[0])
                     dqmax = 0.0
                     for i in range(n):
                         a_new[i] -= R[i]

@@ -23,8 +23,8 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
              double strobe_period=0.0, double atol=0.0, double rtol=0.0, double bound=1e6,
              double newton_tol=1e-10, int max_iter=12, bint modified=True,
              double slow_rate=0.2, double refactor_ratio=0.1, double h_min=1e-12,
-             double h_max=0.0, long max_steps=50000000, bint extrapolate=False, double keep_low=1.0,
-             double keep_high=1.2):
+             double h_max=0.0, long max_steps=50000000, bint extrapolate=True, double keep_low=1.0,
+             double keep_high=1.2, bint consistent_force=True):
     """Generalized-alpha (Chung and Hulbert 1993) for y = [q, v] of eq. (5); no Python per step.
 
     Per step (residual convention of eq. 2, F = loads, M constant):
@@ -168,15 +168,15 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
                     for i in range(n):
                         R[i] = cf * F[i] + alpha_f * G_old[i]
                         F[i] = cm * a_new[i] + alpha_m * a[i]
-                    _band_matvec_add(&fo.mband[0, 0], kb, n, &F[0], &R[0])
+                    _rows_matvec_add(&fo.mrow[0, 0], kb, n, &F[0], &R[0])
                     if stale or not modified:
-                        fo.tangent_band(&q[0], &v[0], cm, cf * gamma * hs, cf * beta * hs * hs,
+                        fo.tangent_rows(&q[0], &v[0], cm, cf * gamma * hs, cf * beta * hs * hs,
                                         &Jb[0])
-                        _band_lu(&Jb[0], kb, n)
+                        _rows_lu(&Jb[0], kb, n)
                         nfact += 1
                         h_fact = hs
                         stale = False
-                    _band_lu_solve(&Jb[0], kb, n, &R[0])
+                    _rows_lu_solve(&Jb[0], kb, n, &R[0])
                     dqmax = 0.0
                     for i in range(n):
                         a_new[i] -= R[i]
@@ -268,7 +268,15 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
                         _hermite(s_int, hs, &y[0], &y[n], &q[0], &v[0], watch[i] - n, &x, &xd)
                         RW[k_rec, i] = xd
                 k_rec += 1
-            fo.loads(t_new, &q[0], &v[0], &G_old[0])
+            if consistent_force:  # F_{n+1} from the step's equation: no evaluation
+                for i in range(n):
+                    F[i] = cm * a_new[i] + alpha_m * a[i]
+                    R[i] = 0.0
+                _rows_matvec_add(&fo.mrow[0, 0], kb, n, &F[0], &R[0])
+                for i in range(n):
+                    G_old[i] = -(R[i] + alpha_f * G_old[i]) / cf
+            else:
+                fo.loads(t_new, &q[0], &v[0], &G_old[0])
             for i in range(n):
                 y[i] = q[i]
                 y[n + i] = v[i]

@@ -60,7 +60,9 @@ def test_the_build_compiles_every_generated_source_through_one_file():
     assert sorted(included) == sorted(p.name for p in GENERATED.glob("*.c") if p.name != UNITY)
     pyx = (REPO / "runtime" / "_core.pyx").read_text()
     assert "from ancfpipe_kernels cimport *" in pyx
-    assert "cdef extern from" not in pyx  # the declarations are generated, never restated
+    # the kernels' declarations are generated, never restated (the one extern block is the
+    # loops' own row band helpers, runtime/_rows.h)
+    assert re.findall(r'cdef extern from "([^"]+)"', pyx) == ["_rows.h"]
 
 
 C_FILES = sorted(p.name for p in GENERATED.glob("*.c"))

@@ -41,10 +41,16 @@ def test_hht_case_equals_first_order_hht(limit_cycle):
     h, n = 2e-3, 500
     _t, W, _S, y, _d, ok, _its = fo.hht(y0, 0.0, h, n, watch, 1, 0, 0, 1e6, -0.05)
     am, af, g, b = integrators.hht_parameters(-0.05)
-    r = _core.genalpha(fo, y0, 0.0, n * h, h, am, af, g, b, watch, 0.0, h, modified=False)
+    r = _core.genalpha(fo, y0, 0.0, n * h, h, am, af, g, b, watch, 0.0, h, modified=False,
+                       extrapolate=False, consistent_force=False)  # hht's predictor and F_n
     assert ok and r["status"] == 0 and r["steps"] == n
     np.testing.assert_allclose(r["y"], y, rtol=0, atol=1e-13)  # round-off of 500 steps
     np.testing.assert_allclose(r["watched"][:n], W, rtol=0, atol=1e-13)
+    # the defaults (extrapolated predictor, F_{n+1} from the step's equation) change only
+    # where Newton stops (newton_tol 1e-10): 500 steps later the state agrees to 1e-9
+    d = _core.genalpha(fo, y0, 0.0, n * h, h, am, af, g, b, watch, 0.0, h, modified=False)
+    assert d["status"] == 0
+    np.testing.assert_allclose(d["y"], y, rtol=0, atol=1e-9)
 
 
 def _first_mode(m: Model, amplitude: float):
