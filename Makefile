@@ -25,7 +25,14 @@ $(BUILT): $(STAMP) $(CORE_SOURCES)
 	@if [ -f $(BUILT) ] && [ -z "$$(find $(CORE_SOURCES) -newer $(BUILT))" ]; then touch $(BUILT); \
 	else $(MAKE) build; fi
 
-install: $(BUILT)  ## create .venv and install ancfpipe (editable) with test and derive deps
+# Byte-compiled runtime (as pip does for a regular install; an editable one is not compiled,
+# and with PYTHONDONTWRITEBYTECODE set, as on CI, every start compiled 12k lines: 90 ms)
+BYTECODE := $(VENV)/.bytecode
+$(BYTECODE): $(BUILT) $(wildcard runtime/*.py derive/*.py)
+	$(PY) -m compileall -q runtime derive > /dev/null
+	touch $(BYTECODE)
+
+install: $(BYTECODE)  ## create .venv and install ancfpipe (editable) with test and derive deps
 
 build: $(STAMP)  ## rebuild the compiled core after editing runtime/_core.pyx or generated/
 	$(PY) -m pip install -q --no-deps --no-build-isolation -e . || $(PY) -m pip install -q --no-deps -e .
@@ -63,5 +70,5 @@ gallery: install  ## run every shipped scene into gallery/ with an index page
 	$(VENV)/bin/ancfpipe gallery -o gallery
 
 clean:  ## remove build outputs (keeps .venv and generated/)
-	rm -rf build *.egg-info runtime/*.so runtime/_core.c .pytest_cache $(OUT) $(BUILT)
+	rm -rf build *.egg-info runtime/*.so runtime/_core.c .pytest_cache $(OUT) $(BUILT) $(BYTECODE)
 	find . -name __pycache__ -not -path './.venv/*' -prune -exec rm -rf {} +

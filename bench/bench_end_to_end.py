@@ -7,9 +7,9 @@ The case of issue 8 item 6: the paper's L-pipe (12 elements) at u = 8, t_end = 5
 30..50 (the flutter limit cycle), ``numerics.integrator = "genalpha"`` with
 ``numerics.tolerance = 1e-3`` (the target: at most 0.35 s). Prints the best of 3 whole
 processes (wall time), the same with plots, ``import ancfpipe.cli`` alone, and an
-in-process breakdown (wall time, best of 3 per stage): imports, SciPy's linear algebra
-(imported at the first solve), scene and model, statics, step choice, integration. Prints
-Markdown. Not a test.
+in-process breakdown (wall time, best of 3 per stage): imports, scene and model, statics,
+step choice, integration, classification; it checks that no SciPy module was imported (the
+run's linear algebra is compiled). Prints Markdown. Not a test.
 """
 
 from __future__ import annotations
@@ -38,8 +38,6 @@ import sys, time
 t = [time.perf_counter()]
 import ancfpipe.cli
 t.append(time.perf_counter())
-import scipy.linalg
-t.append(time.perf_counter())
 from ancfpipe import analyses as an, dynamics
 from ancfpipe.scene import load_scene
 scene = load_scene(sys.argv[1])
@@ -58,10 +56,10 @@ t.append(time.perf_counter())
 from ancfpipe.classify import classify_response
 classify_response(model, r.t, r.tip[:, 0], r.y, r.t_final)
 t.append(time.perf_counter())
+assert not any(m == "scipy" or m.startswith("scipy.") for m in sys.modules), "scipy imported"
 print(" ".join(f"{b - a:.4f}" for a, b in zip(t, t[1:])))
 """
-STAGE_NAMES = ("import ancfpipe.cli", "import scipy.linalg (first solve)",
-               "scene, model, preflight", "statics to u = 8", "step choice (eigen analysis)",
+STAGE_NAMES = ("import ancfpipe.cli", "scene, model, preflight", "statics to u = 8", "step choice (eigen analysis)",
                "integration 0..50 (genalpha, tolerance 1e-3, both runs)",
                "classification of the response (analyses.response)")
 
@@ -93,6 +91,7 @@ def main() -> None:
         no_plots = best_wall(run + ["--no-plots"])
         plots = best_wall(run)
         imports = best_wall([python, "-c", "import ancfpipe.cli"])
+        floor = best_wall([python, "-c", "import numpy"])
         runs = [[float(x) for x in subprocess.run(
             [python, "-c", STAGES, os.fspath(scene)], check=True, capture_output=True,
             text=True, timeout=600).stdout.split()] for _ in range(3)]
@@ -103,6 +102,8 @@ def main() -> None:
     print(f"| `ancfpipe run --json --no-plots` (whole process, best of 3) | {no_plots:.2f} s |")
     print(f"| `ancfpipe run --json` with plots (whole process, best of 3) | {plots:.2f} s |")
     print(f"| `python -c \"import ancfpipe.cli\"` (best of 3) | {imports:.2f} s |")
+    print(f"| `python -c \"import numpy\"` (best of 3: the floor of any NumPy program) | "
+          f"{floor:.2f} s |")
     print("\n| stage (in-process run, best of 3 per stage) | wall time |\n|---|---|")
     for name, seconds in zip(STAGE_NAMES, stages):
         print(f"| {name} | {seconds * 1e3:.0f} ms |")

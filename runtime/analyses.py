@@ -10,7 +10,6 @@ time tau of eq. 4); displacements are relative to the reference (undeformed) tip
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import functools
 import math
 import os
@@ -18,6 +17,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -54,9 +54,12 @@ from .scene_types import (
 )
 from .statics import StaticPath, path
 from .steady import extrema, on_period, start_state, tip_reference  # noqa: F401 (extrema)
-from .sweep_point import PointSpec, sweep_cost, sweep_point
-from .sweeps import run_sweep, sweep_key
 from .units import omega_to_hz
+
+if TYPE_CHECKING:  # sweeps and their pool are imported by the sweeps that run (6-9 ms)
+    import concurrent.futures as cf
+
+    from .sweep_point import PointSpec
 
 Result = tuple[dict, dict[str, np.ndarray], list[Path]]
 
@@ -710,7 +713,8 @@ def bifurcation(scene: Scene, model: Model, analysis: BifurcationAnalysis, outdi
     "checkpoint samples") and ``class_counts``. Plots: bifurcation.png coloured by class,
     and bifurcation_poincare.png for the values of ``poincare_at``.
     """
-    from .sweep_point import classified_point
+    from .sweep_point import PointSpec, classified_point, sweep_cost
+    from .sweeps import run_sweep, sweep_key
 
     a = analysis
     perturb = _sweep_perturbation(scene, model) if perturb is None else tuple(perturb)
@@ -789,6 +793,7 @@ def _sweep_error(scene: Scene, model: Model, spec: PointSpec, values: np.ndarray
     Chaotic and quasi-periodic values are skipped (pointwise errors mean nothing there)."""
     from .dynamics import step_for
     from .integrators import ORDER
+    from .sweep_point import sweep_point
 
     t0 = time.perf_counter()
     a, num = spec.analysis, scene.numerics

@@ -23,7 +23,6 @@ import contextlib
 import fcntl
 import json
 import os
-import secrets
 import shutil
 import signal
 import threading
@@ -46,7 +45,7 @@ def write(path: str | os.PathLike, fill: Callable[[BinaryIO], None]) -> Path:
     """Write ``path`` through ``fill(handle)`` atomically; creates the parent folder."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{os.urandom(4).hex()}.tmp")
     fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
     try:
         with os.fdopen(fd, "wb") as handle:
@@ -155,7 +154,7 @@ def _acquire(path: Path, waiting: Callable[[str], None] | None, poll: float) -> 
 
 def staging_folder(folder: str | os.PathLike) -> Path:
     """A new hidden, empty folder inside ``folder`` to write a set of files into."""
-    path = Path(folder) / f"{STAGING_PREFIX}{os.getpid()}-{secrets.token_hex(4)}"
+    path = Path(folder) / f"{STAGING_PREFIX}{os.getpid()}-{os.urandom(4).hex()}"
     path.mkdir()
     return path
 
@@ -183,7 +182,7 @@ def commit(folder: str | os.PathLike, staging: str | os.PathLike, files: Sequenc
                "stale": sorted(n for n in set(stale) - set(names) if _plain(n))}
     with _interrupts_held():
         write_text(staging / _JOURNAL, json.dumps(journal))
-        target = folder / f"{COMMIT_PREFIX}{os.getpid()}-{secrets.token_hex(4)}"
+        target = folder / f"{COMMIT_PREFIX}{os.getpid()}-{os.urandom(4).hex()}"
         os.replace(staging, target)  # from here on the commit completes, if need be by recover()
         _finish(folder, target)
 

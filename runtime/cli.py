@@ -48,7 +48,6 @@ import argparse
 import json
 import math
 import os
-import secrets
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -186,7 +185,7 @@ def check_output_folder(folder: Path, option: str = "-o") -> None:
                          "give -o a folder (a new or an existing one), or move the file away")
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        probe = folder / f".ancfpipe-probe-{os.getpid()}-{secrets.token_hex(4)}"
+        probe = folder / f".ancfpipe-probe-{os.getpid()}-{os.urandom(4).hex()}"
         os.close(os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
         os.unlink(probe)
     except (FileExistsError, NotADirectoryError):

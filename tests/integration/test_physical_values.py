@@ -25,7 +25,7 @@ import scipy.linalg as sla
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipeinc, ellipk, ellipkinc
 
-from ancfpipe import analyses, dynamics, eigen, scenes, statics
+from ancfpipe import analyses, dynamics, eigen, scenes, statics, sweep_point
 from ancfpipe.geometry import paper_l_pipe, straight_pipe
 from ancfpipe.model import Model, Parameters
 from ancfpipe.scene import BifurcationAnalysis, Numerics, load_scene
@@ -79,10 +79,10 @@ def swept(integrator: str, omega: float, d0: float):
     a = BifurcationAnalysis("omega", omega, omega, 1.0, samples=3, t_transient=10.0, periods=1,
                             t_record=10.0, sampling="stroboscopic", warm_start=False, record="x")
     params = replace(model.params, u=SWEEP_U, d0=d0, omega=omega)
-    spec = analyses.PointSpec(f"physical-values-{integrator}-{d0}", model.pipe,
+    spec = sweep_point.PointSpec(f"physical-values-{integrator}-{d0}", model.pipe,
                               tuple(model.supports), params, True, True, model.gauss_points, a,
                               Numerics(integrator=integrator), analyses.SWEEP_PERTURBATION, q)
-    samples, state = analyses.sweep_point(spec, omega, None)
+    samples, state = sweep_point.sweep_point(spec, omega, None)
     n = model.n_free
     tip = np.array(tip_slots(model))
     yq, yv = state[1 + n:1 + 2 * n], state[1 + 2 * n:]
