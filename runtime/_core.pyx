@@ -569,6 +569,7 @@ cdef class FirstOrder:
     cdef public int nf, kb
     cdef public bint banded
     cdef public long evaluations
+    cdef public bint stop  # set from another thread: genalpha ends within a step (status 5)
 
     def __cinit__(self, Assembly asm, Py_ssize_t[::1] free, double[::1] q_full0,
                   double[:, ::1] mass_chol, double[:, ::1] m_band, double[:, ::1] c_band=None,
@@ -602,6 +603,7 @@ cdef class FirstOrder:
         self.B = np.ascontiguousarray([vec[idx] for vec in asm.time_load_vectors().values()]
                                       or np.zeros((1, self.nf)))
         self.evaluations = 0
+        self.stop = False
 
     cdef void rhs(self, double t, const double *y, double *dy) noexcept nogil:
         """dy = [qd, a] with M a = -F(q, qd, t) (eq. 5)."""

@@ -71,7 +71,7 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
     worst (most iterations of a step), err_sum (sum over steps of the RMS local error of q,
     absolute), h_min_used, h_max_used, status (0 ok, 1 Newton failed at the smallest step or
     fixed step, 2 blow-up beyond bound or non-finite, 3 max_steps, 4 local error above the
-    tolerance at the smallest step h_min) and t_fail.
+    tolerance at the smallest step h_min, 5 stopped: fo.stop set from another thread) and t_fail.
     """
     cdef int n = fo.nf, m = 2 * fo.nf, i, it, rows = 2 * fo.kb + 1, kb = fo.kb
     cdef bint adaptive = atol > 0.0 or rtol > 0.0
@@ -132,6 +132,9 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
                 break
             if steps + rejected >= max_steps:
                 status = 3
+                break
+            if fo.stop:
+                status = 5
                 break
             # the step: clipped onto t_end and the next strobe time
             if adaptive:

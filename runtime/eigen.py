@@ -245,7 +245,8 @@ def stability(model: Model, u_max: float, u_min: float = 0.0, u_step: float = D.
     throughout). Should a higher mode be unstable there (never seen on a pipe: the lowest
     modes flutter or diverge first), the scan is redone with every eigenvalue at every point.
     """
-    grid = np.unique(np.r_[np.arange(u_min, u_max, u_step), u_max])
+    grid = np.arange(u_min, u_max, u_step)
+    grid = np.r_[grid, u_max] if not grid.size or grid[-1] < u_max else grid  # increasing
     path = continuation(model, grid, u_step=u_step, tol=newton_tol, u_start=0.0)
     residual, relative = [path.residual.max()], [path.relative.max()]
     watch = count

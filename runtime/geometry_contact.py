@@ -68,7 +68,9 @@ def _near_pairs(mid: np.ndarray, cell: float, max_pairs: int):
             ranges.append((np.searchsorted(sorted_key, k, "left"),
                            np.searchsorted(sorted_key, k, "right")))
     cum = np.cumsum(sum(hi - lo for lo, hi in ranges))
-    cuts = np.unique(np.searchsorted(cum, np.arange(max_pairs, cum[-1], max_pairs), "right"))
+    # sorted, so repeats are neighbours (np.unique would import numpy.ma: 22 ms of a run)
+    cuts = np.searchsorted(cum, np.arange(max_pairs, cum[-1], max_pairs), "right")
+    cuts = cuts[np.r_[True, cuts[1:] != cuts[:-1]]] if cuts.size else cuts
     for block in np.split(np.arange(len(mid)), cuts):
         if block.size == 0:
             continue

@@ -11,6 +11,9 @@ by a second run (Richardson): see ``integrate``. Time is dimensionless (tau of e
 from __future__ import annotations
 
 import math
+import os
+import threading
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -158,6 +161,40 @@ def _watch(model: Model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return np.r_[slots, n + slots].astype(np.intp), slots, fixed
 
 
+def _parallel() -> bool:
+    """Whether a second run may go on a thread of its own: two cores, and not in a sweep's
+    worker process (pool.die_with_parent sets ANCFPIPE_WORKER; the pool has one per core)."""
+    return (os.cpu_count() or 1) >= 2 and not os.environ.get("ANCFPIPE_WORKER")
+
+
+class _Beside:
+    """A run on a thread of its own while the caller's thread does another: the compiled
+    loops release the GIL, so the two take the time of the longer. ``result()`` waits for
+    it (re-raising its error); ``cancel()`` stops it within a step (FirstOrder.stop)."""
+
+    def __init__(self, fo, fn: Callable[[], tuple[dict, dict]]):
+        self.fo, self.out, self.error = fo, None, None
+
+        def work() -> None:
+            try:
+                self.out = fn()
+            except BaseException as err:  # noqa: BLE001 (re-raised in result())
+                self.error = err
+
+        self.thread = threading.Thread(target=work, name="ancfpipe-second-run", daemon=True)
+        self.thread.start()
+
+    def result(self) -> tuple[dict, dict]:
+        self.thread.join()
+        if self.error is not None:
+            raise self.error
+        return self.out
+
+    def cancel(self) -> None:
+        self.fo.stop = True
+        self.thread.join()
+
+
 def _run(model: Model, fo, y0: np.ndarray, t0: float, t_end: float, method: str, coef,
          h: float, atol: float, record_from: float, record_dt: float,
          strobe_period: float | None, newton: str, newton_tol: float) -> dict:
@@ -293,16 +330,24 @@ def integrate(model: Model, y0: np.ndarray, t_end: float, *, t0: float = 0.0,
         newton_tol = 1e-10 if tolerance is None else 1e-2
     work = {"runs": 0, "steps": 0, "rejected": 0, "newton": 0, "factorisations": 0}
 
-    def go(h: float, atol: float) -> tuple[dict, dict]:
-        r = _run(model, fo, y0, t0, t_end, method, coef, h, atol, record_from, every,
+    def run(h: float, atol: float, rhs=fo) -> tuple[dict, dict]:
+        r = _run(model, rhs, y0, t0, t_end, method, coef, h, atol, record_from, every,
                  strobe_period, newton, newton_tol)
         _check(r, method, h)
-        for k in ("steps", "rejected", "newton", "factorisations"):
-            work[k] += int(r[k])
-        work["runs"] += 1
         tip = r["watched"][:, :2]
         keep = r["strobe_t"] >= record_from - 1e-12
         return r, quantities(r["t"], tip, r["strobe_y_tip"][keep])
+
+    def count(*runs: tuple[dict, dict]) -> None:
+        for r, _q in runs:
+            for k in ("steps", "rejected", "newton", "factorisations"):
+                work[k] += int(r[k])
+            work["runs"] += 1
+
+    def go(h: float, atol: float) -> tuple[dict, dict]:
+        out = run(h, atol)
+        count(out)
+        return out
 
     err: dict = {}
     atol = None
@@ -316,10 +361,27 @@ def integrate(model: Model, y0: np.ndarray, t_end: float, *, t0: float = 0.0,
                           f"p = {ORDER[method]}")
     else:
         atol_a = LOCAL_PER_TOLERANCE * tolerance
-        ra, Qa = go(dt, atol_a)
+        # B at atol_a / 8 (what a tip range of 1 / 8 or more asks) on a second thread
+        # beside A; cancelled, and run again tighter, if A's range asks for less
+        beside = None
+        if _parallel():
+            fo_b = model.first_order()
+            beside = _Beside(fo_b, lambda: run(dt, atol_a / 8.0, fo_b))
+        try:
+            ra, Qa = go(dt, atol_a)
+        except BaseException:
+            if beside is not None:
+                beside.cancel()
+            raise
         scale = max(Qa["tip_x_range"], RANGE_FLOOR) if np.isfinite(Qa["tip_x_range"]) else 1.0
         atol = min(atol_a / 8.0, LOCAL_PER_TOLERANCE * tolerance * scale)
-        r, Q = go(dt, atol)
+        if beside is not None and atol == atol_a / 8.0:
+            r, Q = beside.result()
+            count((r, Q))
+        else:
+            if beside is not None:
+                beside.cancel()
+            r, Q = go(dt, atol)
         ratio = atol_a / atol
         err = _relative_errors(Q, Qa, ratio ** (2.0 / 3.0) - 1.0)
         for _ in range(2):

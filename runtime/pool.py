@@ -16,7 +16,10 @@ import sys
 
 
 def die_with_parent(parent: int) -> None:
-    """Worker initializer: die with the parent (Linux), so a killed run leaves no workers."""
+    """Worker initializer: die with the parent (Linux), so a killed run leaves no workers;
+    marks the process a worker (ANCFPIPE_WORKER: its runs use one thread each, the pool
+    having one worker per core)."""
+    os.environ["ANCFPIPE_WORKER"] = "1"
     if sys.platform.startswith("linux"):
         try:
             ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG

@@ -244,5 +244,7 @@ def build_dofmap(pipe: Pipe, supports: Sequence[Support],
                             for k in Support(node, kind).fixed_at(pipe, names[i])),
                      dtype=np.intp)
     _check_held(pipe, fixed)
-    free = np.setdiff1d(np.arange(pipe.n_coords), fixed)
+    held = np.zeros(pipe.n_coords, dtype=bool)
+    held[fixed] = True
+    free = np.flatnonzero(~held)  # (np.setdiff1d would import numpy.ma: 20 ms of a run)
     return DofMap(pipe.n_coords, free, fixed, pipe.reference_coordinates()[fixed])
