@@ -318,7 +318,7 @@ def _analysis_costs(scene: Scene, mesh: _Mesh, names: Sequence[str]) -> list[Cos
 def _bifurcation_cost(scene: Scene, mesh: _Mesh, a: BifurcationAnalysis, name: str,
                       model_mem: float) -> Cost:
     """A sweep: per value one eigen-solution for the step (and a continuation for u sweeps)
-    and its time steps (analyses.sweep_point's rules), on min(cpus, values) workers."""
+    and its time steps (sweep_point.sweep_point's rules), on min(cpus, values) workers."""
     num = scene.numerics
     values = a.values()
     count = int(values.size)

@@ -121,7 +121,7 @@ def test_sweep_error_estimate_is_the_samples_temporal_error(tmp_path):
     to more than 1e-3 here: the estimate shows it)."""
     import dataclasses
 
-    from ancfpipe.sweep_point import sweep_point
+    from ancfpipe.sweep_point import PointSpec, sweep_point
 
     scene, res = _run(tmp_path, "[numerics]\nerror_estimate = true\n")
     err = res.summary["error"]
@@ -131,7 +131,7 @@ def test_sweep_error_estimate_is_the_samples_temporal_error(tmp_path):
 
     model = scene.model()
     q = an._equilibrium(scene, model, 5.0, None)[model.free]
-    base = an.PointSpec(token="t", pipe=model.pipe, supports=tuple(model.supports),
+    base = PointSpec(token="t", pipe=model.pipe, supports=tuple(model.supports),
                         params=model.params, flow=model.flow, base=model.base,
                         gauss_points=model.gauss_points, analysis=scene.analyses["bifurcation"],
                         numerics=scene.numerics, perturb=an._sweep_perturbation(scene, model),

@@ -71,7 +71,7 @@ def linear_response(model: Model, q: np.ndarray, omega: float, d0: float) -> np.
 
 
 def swept(integrator: str, omega: float, d0: float):
-    """One value of a stroboscopic omega sweep (analyses.sweep_point), cold start.
+    """One value of a stroboscopic omega sweep (sweep_point.sweep_point), cold start.
 
     Returns (samples of the tip X minus its static value, complex tip amplitude (X, Y) from
     the final state, which is also at a sampling instant: q - q_eq = Im X, qd = omega Re X)."""

@@ -189,3 +189,34 @@ def test_tolerance_met_on_forced_case():
     for key, value in true.items():
         assert value <= 1e-3, key
         assert value / 3 <= r.error[key] <= 3 * value + 1e-6, key
+
+
+@pytest.mark.parametrize("t_end, kept", [(15.0, True), (1.0, False)])
+def test_two_runs_on_two_threads_equal_the_sequential_ones(limit_cycle, monkeypatch, t_end,
+                                                           kept):
+    """A tolerance's runs A and B on two threads give the sequential result bit for bit: when
+    A's tip range is 1/8 or more (t_end = 15: on the cycle) B is the second thread's run;
+    below (t_end = 1: the range is still about 1e-3) that run is cancelled and B is run
+    again, tighter, after A, as sequentially. The work counts leave the cancelled run out."""
+    m, y0 = limit_cycle
+    kw = dict(tolerance=1e-3, record_from=0.0)
+    monkeypatch.setattr(integrators, "_parallel", lambda: True)
+    both = integrators.integrate(m, y0, t_end, **kw)
+    monkeypatch.setattr(integrators, "_parallel", lambda: False)
+    alone = integrators.integrate(m, y0, t_end, **kw)
+    assert (both.quantities["tip_x_range"] >= 1 / 8) == kept
+    np.testing.assert_array_equal(both.tip, alone.tip)
+    np.testing.assert_array_equal(both.y, alone.y)
+    assert both.error == alone.error and both.local_tolerance == alone.local_tolerance
+    assert both.work == alone.work and alone.work["runs"] == 2
+
+
+def test_a_stopped_run_ends_within_a_step(limit_cycle):
+    """FirstOrder.stop (set by another thread) ends genalpha at once with status 5."""
+    m, y0 = limit_cycle
+    fo = m.first_order()
+    fo.stop = True
+    am, af, g, b = integrators.coefficients("genalpha", 0.9)
+    watch = np.array(dynamics._tip_slots(m)[0], np.intp)
+    r = _core.genalpha(fo, y0, 0.0, 1.0, 1e-3, am, af, g, b, watch, 0.0, 0.01, atol=1e-4)
+    assert r["status"] == 5 and r["steps"] == 0
