@@ -74,8 +74,13 @@ def measure(n_el: int) -> dict:
     coef = integrators.coefficients("genalpha", 0.9)
     w = np.array([0, model.n_free], dtype=np.intp)
     n_imp = 200
-    out["implicit"] = min(once(lambda: _core.genalpha(
-        fo, y, 0.0, n_imp * step.dt, step.dt, *coef, w, 0.0, 0.0)) for _ in range(3)) / n_imp * 1e6
+    def implicit() -> None:
+        r = _core.genalpha(fo, y, 0.0, n_imp * step.dt, step.dt, *coef, w, 0.0, 0.0)
+        if r["status"] != 0 or r["steps"] != n_imp:  # a failed run is not a fast step
+            raise RuntimeError(f"{n_el} elements: the implicit run stopped (status "
+                               f"{r['status']}) after {r['steps']} of {n_imp} steps")
+
+    out["implicit"] = min(once(implicit) for _ in range(3)) / n_imp * 1e6
 
     def continuation_step():
         statics.continuation(model, [U], u_start=U - 0.25, q_start=q_prev,

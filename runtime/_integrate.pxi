@@ -46,8 +46,11 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
     (b) h differs from the factorised step by more than ``refactor_ratio`` (relative), or
     (c) Newton fails with a kept matrix (the step is retried with a fresh one before it counts
     as a failure). ``modified=False`` rebuilds it every iteration (full Newton, as hht).
-    Predictor a_{n+1} = a_n (as hht), or with ``extrapolate`` the linear extrapolation
-    a_n + (a_n - a_{n-1}) h_n / h_{n-1} (fewer iterations on smooth motion).
+    Predictor a_{n+1} = a_n (as hht), or with ``extrapolate`` and step control the linear
+    extrapolation a_n + (a_n - a_{n-1}) h_n / h_{n-1} (7 % fewer iterations at u = 8: the
+    error control keeps a smooth); not with a fixed step, where the stiff modes' a may
+    alternate from step to step (96 elements: Newton then diverged at the second step), and
+    a step that fails from it is tried again from a_n with a fresh matrix.
 
     Step control (atol > 0 or rtol > 0; otherwise fixed h0, t_n = t0 + n h0): the local error
     of q is estimated as e = (beta - gamma/2 + 1/12) h^2 (a_{n+1} - a_n), the leading term of
@@ -105,7 +108,7 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
     cdef long steps = 0, rejected = 0, total_it = 0, nfact = 0, retries = 0, n_sub
     cdef long by_h = 0, by_rate = 0
     cdef int worst = 0, status = 0, attempt
-    cdef bint stale = True, converged = False, after_reject = False, fresh
+    cdef bint stale = True, converged = False, after_reject = False, fresh, guess = False
     cdef long nfixed = <long> ((t_end - t0) / h0 + 0.5) if not adaptive else 0
     with nogil:
         fo.loads(t0, &y[0], &y[n], &G_old[0])
@@ -152,12 +155,13 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
             else:
                 hs = h0
                 t_new = t0 + (steps + 1) * h0
-            # Newton on a_{n+1}, predictor a_{n+1} = a_n
+            # Newton on a_{n+1}, predictor a_{n+1} = a_n (or extrapolated)
             converged = False
             for attempt in range(2):
+                guess = extrapolate and adaptive and h_old > 0.0 and attempt == 0
                 for i in range(n):
                     a_new[i] = a[i]
-                    if extrapolate and h_old > 0.0 and attempt == 0:
+                    if guess:
                         a_new[i] += (a[i] - a_old[i]) * hs / h_old
                 if modified and not stale and fabs(hs / h_fact - 1.0) > refactor_ratio:
                     stale = True
@@ -205,10 +209,10 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
                     dq_prev = dqmax
                 if it + 1 > worst:
                     worst = it + 1
-                if converged or fresh or not modified:
+                if converged or not (guess or (modified and not fresh)):
                     break
-                stale = True  # failed with a kept matrix: once more with a fresh one
-                retries += 1
+                stale = True  # failed from an extrapolation or with a kept matrix: once
+                retries += 1  # more from a_n with a fresh one
             if not converged:
                 stale = True
                 if adaptive and hs > 2.0 * h_min:

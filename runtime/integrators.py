@@ -300,6 +300,9 @@ def integrate(model: Model, y0: np.ndarray, t_end: float, *, t0: float = 0.0,
     as h^2 ~ atol^(2/3), so the error of B is |Q_A - Q_B| / (r^(2/3) - 1). B is reported.
     atol_A = 0.2 * tolerance * tip range (a unit range first, then run A's); if the estimate
     exceeds the tolerance, atol is cut accordingly and one more run made (at most 2 more).
+    On two cores A and B run at once, B at atol_A / 8 on a second thread (cancelled and run
+    again after A when A's range asks for a tighter atol_B); the results are those of the
+    sequential runs, bit for bit.
     With a fixed step: a second run at dt / 2, error of the dt run |Q_dt - Q_dt/2| 2^p / (2^p - 1),
     p the order (2; RK4 4).
     """

@@ -220,3 +220,21 @@ def test_a_stopped_run_ends_within_a_step(limit_cycle):
     watch = np.array(dynamics._tip_slots(m)[0], np.intp)
     r = _core.genalpha(fo, y0, 0.0, 1.0, 1e-3, am, af, g, b, watch, 0.0, 0.01, atol=1e-4)
     assert r["status"] == 5 and r["steps"] == 0
+
+
+def test_fixed_steps_start_from_a_n_and_96_elements_step():
+    """With a fixed step the predictor is a_n (extrapolate acts only under step control): at
+    96 elements the extrapolated predictor made Newton diverge at the second step, from the
+    stiff modes' alternating accelerations after the tip perturbation."""
+    m = Model(paper_l_pipe(32), (Support(0, "clamped"),), Parameters(beta=0.5, Pi0=1e4),
+              flow=True)
+    m.set(u=8.0)
+    y0 = _start(m, 8.0)
+    fo = m.first_order()
+    step = dynamics.choose_step(m, y0[:m.n_free], integrator="genalpha")
+    coef = integrators.coefficients("genalpha", 0.9)
+    watch = np.array(dynamics._tip_slots(m)[0], np.intp)
+    runs = [_core.genalpha(fo, y0, 0.0, 200 * step.dt, step.dt, *coef, watch, 0.0, step.dt,
+                           extrapolate=flag) for flag in (True, False)]
+    assert [r["status"] for r in runs] == [0, 0] and runs[0]["steps"] == 200
+    np.testing.assert_array_equal(runs[0]["y"], runs[1]["y"])
