@@ -13,7 +13,10 @@ stability and modes: the 2n x 2n state matrix's eigenvalues, about 10 (2n)^3 flo
 0.8 of its stability limit 2.83 / |lambda|max with |lambda|max ~ max(9.55 sqrt(Pi0) n_e,
 60 n_e^2), n_e = 1 / (shortest element) (12 elements: 2.0e-4); HHT steps at 2 pi /
 (steps_per_period * max(omega_4, 2 omega)) with omega_4 ~ 121 (the cantilever's 4th mode, 78.8
-for the L-pipe at u = 5); each step costs a fixed time per element. Per-unit costs are
+for the L-pipe at u = 5); each step costs a fixed time per element; a run at a tolerance
+takes TOLERANCE_STEPS (tolerance / 1e-3)^(-1/3) steps per unit time, once and a half for its
+estimate; numerics.error_estimate's second mesh multiplies statics, modes and stability by
+1 + ESTIMATE_MESH, a fixed-step response by 1 + ESTIMATE_HALF_STEP. Per-unit costs are
 measured on this project's machine (x86_64 Xeon, 2 cores shared) by ``python -m
 ancfpipe.budget_measure`` (``budget_measure.measure``). Against whole runs on a quiet machine (L-pipe, static +
 stability + response to t = 2): 12 elements 2.6 s estimated / 3.2 s measured, 48: 13 / 14 s,
@@ -34,6 +37,7 @@ from types import MappingProxyType
 import numpy as np
 
 from . import defaults as D
+from .defaults import Numerics
 from .errors import ComputationError, InputError
 from .scene import (
     BifurcationAnalysis,
@@ -90,6 +94,17 @@ SAMPLE_BYTES = 9 * 8
 SNAPSHOTS = 60
 #: Omega_4 used for the HHT step when estimating (the straight cantilever's 4th mode).
 OMEGA_4 = 121.0
+#: A tolerance-driven implicit run (numerics.tolerance): steps per unit time of its reported
+#: run at tolerance 1e-3 (the u = 8 limit cycle: 7000 over t = 50), scaling as
+#: tolerance^(-1/3) (local error ~ h^3); the estimate run adds half as many (8 times looser).
+TOLERANCE_STEPS = 140.0
+#: One step of such a run per element (7000 steps in 83 ms at 12 elements).
+T_ADAPTIVE_EL = 1.0e-6
+#: numerics.error_estimate: the second mesh (elements doubled) costs 2^p times the first for
+#: statics, modes and stability (p about 1.3-2.4: bench_scaling), taken as 4; a fixed-step
+#: response's second run at dt / 2 twice its run.
+ESTIMATE_MESH = 4.0
+ESTIMATE_HALF_STEP = 2.0
 
 
 @dataclass(frozen=True)
@@ -216,7 +231,7 @@ class _Mesh:
 
     def step(self, integrator: str) -> float:
         """Seconds of one time step."""
-        per = T_HHT_EL if integrator == "hht" else T_RK4_EL
+        per = T_RK4_EL if integrator == "rk4" else T_HHT_EL
         return per * self.elements * self.gauss_points / 5.0
 
     def rk4_dt(self) -> float:
@@ -252,7 +267,7 @@ def _continuation_steps(u: float, u_step: float) -> float:
 def _dt(scene: Scene, mesh: _Mesh, dt: float | None, period: float | None) -> float:
     """The time step the run will take (dynamics.choose_step's rules, estimated)."""
     num = scene.numerics
-    if dt is None and num.integrator == "hht":
+    if dt is None and num.integrator in ("hht", "genalpha", "newmark"):
         fast = max(OMEGA_4, 2.0 * 2.0 * math.pi / period) if period else OMEGA_4
         dt = 2.0 * math.pi / (num.steps_per_period * fast)
     elif dt is None:
@@ -260,6 +275,11 @@ def _dt(scene: Scene, mesh: _Mesh, dt: float | None, period: float | None) -> fl
     if period:
         dt = period / math.ceil(period / dt - 1e-9)
     return dt
+
+
+def _second_mesh(num: Numerics) -> float:
+    """Factor on an analysis's cost for numerics.error_estimate's second mesh (1 without)."""
+    return 1.0 + ESTIMATE_MESH if num.error_estimate else 1.0
 
 
 def _analysis_costs(scene: Scene, mesh: _Mesh, names: Sequence[str]) -> list[Cost]:
@@ -278,13 +298,14 @@ def _analysis_costs(scene: Scene, mesh: _Mesh, names: Sequence[str]) -> list[Cos
         field = f"analysis.{name}"
         if isinstance(a, StaticAnalysis):
             steps = _continuation_steps(max((abs(u) for u in a.u), default=0.0), num.u_step)
-            t = steps * TANGENTS_PER_STEP * mesh.tangent() + T_PLOT
+            t = steps * TANGENTS_PER_STEP * mesh.tangent() * _second_mesh(num) + T_PLOT
             out = 8.0 * len(a.u) * (mesh.n + 4)
             costs.append(Cost(name, t, model_mem + newton, out, "numerics.u_step",
                               f"{steps:.3g} continuation steps", grows=False))
         elif isinstance(a, ModesAnalysis):
             steps = _continuation_steps(a.u, num.u_step)
-            t = steps * TANGENTS_PER_STEP * mesh.tangent() + mesh.spectrum(True) + T_PLOT
+            t = ((steps * TANGENTS_PER_STEP * mesh.tangent() + mesh.spectrum(True))
+                 * _second_mesh(num) + T_PLOT)
             mem = model_mem + (DENSE_EIG + DENSE_MODES) * mesh.dense
             costs.append(Cost(name, t, mem, 16.0 * a.count * mesh.n, elements,
                               "one eigen-solution with mode shapes"))
@@ -293,23 +314,32 @@ def _analysis_costs(scene: Scene, mesh: _Mesh, names: Sequence[str]) -> list[Cos
             steps = _continuation_steps(a.u_max, a.u_step)  # eigen.stability's continuation
             bisect = max(0.0, math.log2(max(a.u_step / a.tol, 1.0))) + 1
             spectra = points + bisect
-            t = (steps + 2 * bisect) * TANGENTS_PER_STEP * mesh.tangent() \
-                + spectra * mesh.spectrum() + 3 * T_PLOT
+            t = ((steps + 2 * bisect) * TANGENTS_PER_STEP * mesh.tangent()
+                 + spectra * mesh.spectrum()) * _second_mesh(num) + 3 * T_PLOT
             out = points * (8.0 * mesh.n + 16.0 * (6 + 4 * mesh.n))  # q, w and the spectra
             costs.append(Cost(name, t, model_mem + DENSE_EIG * mesh.dense, out,
                               f"{field}.u_step", f"{points:.3g} values of u", grows=False))
         elif isinstance(a, ResponseAnalysis):
             dt = _dt(scene, mesh, a.dt, None if period is None else period / a.output_every)
-            nsteps = a.t_end / dt
             recorded = (a.t_end - a.record_from) / dt / a.output_every
             setup = (_continuation_steps(a.u, num.u_step) * TANGENTS_PER_STEP * mesh.tangent()
                      + mesh.spectrum())
-            t = setup + nsteps * mesh.step(integrator) + 2 * T_PLOT
+            if num.tolerance is not None and a.dt is None:  # adaptive: two runs (integrators)
+                nsteps = TOLERANCE_STEPS * a.t_end * (num.tolerance / 1e-3) ** (-1.0 / 3.0)
+                run = 1.5 * nsteps * T_ADAPTIVE_EL * mesh.elements * mesh.gauss_points / 5.0
+                what = (f"about {nsteps:.3g} {integrator} steps at tolerance "
+                        f"{num.tolerance:g} (and half as many for its estimate)")
+            else:
+                nsteps = a.t_end / dt
+                run = nsteps * mesh.step(integrator)
+                if num.error_estimate:
+                    run *= 1.0 + ESTIMATE_HALF_STEP
+                what = (f"{nsteps:.3g} {integrator.upper()} steps of dt {dt:.3g}, "
+                        f"{recorded:.3g} recorded")
+            t = setup + run + 2 * T_PLOT
             out = recorded * SAMPLE_BYTES + 8.0 * SNAPSHOTS * mesh.n
             mem = model_mem + max(DENSE_EIG, DENSE_STEPPING) * mesh.dense
-            costs.append(Cost(name, t, mem, out, f"{field}.t_end",
-                              f"{nsteps:.3g} {integrator.upper()} steps of dt {dt:.3g}, "
-                              f"{recorded:.3g} recorded"))
+            costs.append(Cost(name, t, mem, out, f"{field}.t_end", what))
         elif isinstance(a, BifurcationAnalysis):
             costs.append(_bifurcation_cost(scene, mesh, a, name, model_mem))
     return costs

@@ -162,3 +162,40 @@ def test_formatting():
     assert budget.size(40e12) == "36.4 TiB"
     assert budget.size(512) == "512 B" and budget.size(1020 * 1024) == "1020 KiB"
     assert budget.memory_limit() == budget.SAFE_RAM_SHARE * budget.physical_memory() > 0
+
+
+def test_tolerance_runs_and_error_estimates_are_costed(tmp_path):
+    """A generalized-alpha run at a tolerance is costed by its steps, not by the RK4 rule (it
+    was 15 times too dear, enough to refuse a long run that takes minutes): the u = 8 limit
+    cycle's response estimate (run and set-up, without plotting) is within a factor 3 of the
+    integration measured; a tighter tolerance costs more as tolerance^(-1/3); the error
+    estimates' second mesh is costed too."""
+    import time
+
+    from ancfpipe import integrators
+
+    scene = load_scene(scenes.path("l_pipe"))
+    scene = replace(scene, numerics=replace(scene.numerics, integrator="genalpha",
+                                            tolerance=1e-3))
+    scene = with_analysis(scene, "response", t_end=50.0, record_from=30.0)
+    cost = {c.name: c for c in budget.estimate(scene).costs}["response"]
+    model = analyses.build_model(scene)
+    q = analyses._equilibrium(scene, model, 8.0, None)[model.free]
+    model.set(u=8.0)
+    y0 = analyses.start_state(model, q, (0.0, 1e-3))
+    t0 = time.process_time()
+    integrators.integrate(model, y0, 50.0, tolerance=1e-3, record_from=30.0)
+    measured = time.process_time() - t0
+    estimated = cost.seconds - 2 * budget.T_PLOT
+    assert measured / 3 < estimated < 3 * measured, (estimated, measured)
+    tight = replace(scene, numerics=replace(scene.numerics, tolerance=1e-6))
+    ratio = ({c.name: c for c in budget.estimate(tight).costs}["response"].seconds
+             - 2 * budget.T_PLOT) / estimated
+    assert 5.0 < ratio < 10.5  # 1000^(1/3) = 10 on the run, the set-up unchanged
+    both = replace(scene, numerics=replace(scene.numerics, error_estimate=True))
+    plain = {c.name: c.seconds for c in budget.estimate(scene).costs}
+    with_estimates = {c.name: c.seconds for c in budget.estimate(both).costs}
+    plots = 3 * budget.T_PLOT  # the stability scan's plots are made once
+    assert with_estimates["stability"] - plots == pytest.approx(
+        (1 + budget.ESTIMATE_MESH) * (plain["stability"] - plots))
+    assert with_estimates["response"] == plain["response"]  # its estimate is its own
