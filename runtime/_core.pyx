@@ -768,7 +768,9 @@ cdef class FirstOrder:
         alpha in [-1/3, 0] (the caller's choice: runtime/dynamics.py): gamma = 1/2 - alpha,
         beta = (1 - alpha)^2 / 4; second order, unconditionally stable for linear systems,
         damps the stiff axial modes. Newton stops when max |delta q| <= tol (dimensionless
-        lengths). Same records and result as rk4, plus (newton_iterations_total,
+        lengths); a step whose Newton fails from a_{n+1} = a_n is tried again from
+        q_{n+1} = q_n (genalpha's last retry: after the tip perturbation's release the stiff
+        modes dominate a_n). Same records and result as rk4, plus (newton_iterations_total,
         worst_iterations) and ok = False also on a Newton failure.
         """
         cdef int n = self.nf, m = 2 * self.nf, i, it, rows = 2 * self.kb + 1
@@ -782,7 +784,8 @@ cdef class FirstOrder:
         cdef double[::1] F = np.zeros(n), G_old = np.zeros(n), R = np.zeros(n)
         cdef double[::1] Jb = np.zeros(rows * n)
         cdef double t = t0, h = dt, dq, dqmax, h2 = dt * dt
-        cdef bint ok = True
+        cdef bint ok = True, converged
+        cdef int attempt
         # initial acceleration: M a0 = -F(q0, v0, t0)
         with nogil:
             self.loads(t0, &y[0], &y[n], &G_old[0])
@@ -791,31 +794,39 @@ cdef class FirstOrder:
             _band_cholesky_solve(&self.mchol[0, 0], self.kb, n, &a[0])
             for s in range(nsteps):
                 rec.take(s, t, &y[0])
-                for i in range(n):  # predictor: a_new = a_n
-                    a_new[i] = a[i]
-                for it in range(max_iter):
-                    _newmark(n, h, bet, gam, &y[0], &a[0], &a_new[0], &q[0], &v[0])
-                    self.loads(t + h, &q[0], &v[0], &F[0])
-                    # R = M a_new + (1 + alpha) F_{n+1} - alpha F_n
-                    for i in range(n):
-                        R[i] = (1.0 + alpha) * F[i] - alpha * G_old[i]
-                    _rows_matvec_add(&self.mrow[0, 0], self.kb, n, &a_new[0], &R[0])
-                    self.tangent_rows(&q[0], &v[0], 1.0, (1.0 + alpha) * gam * h,
-                                      (1.0 + alpha) * bet * h2, &Jb[0])
-                    _rows_lu(&Jb[0], self.kb, n)
-                    _rows_lu_solve(&Jb[0], self.kb, n, &R[0])
-                    dqmax = 0.0
-                    for i in range(n):
-                        a_new[i] -= R[i]
-                        dq = fabs(bet * h2 * R[i])
-                        if dq > dqmax or not isfinite(dq):
-                            dqmax = dq if isfinite(dq) else 1e300
-                    total_it += 1
-                    if dqmax <= tol:
+                converged = False
+                for attempt in range(2):
+                    for i in range(n):  # predictor a_n; if Newton fails, q_{n+1} = q_n
+                        if attempt == 0:
+                            a_new[i] = a[i]
+                        else:
+                            a_new[i] = -(y[n + i] / (bet * h) + (0.5 - bet) / bet * a[i])
+                    for it in range(max_iter):
+                        _newmark(n, h, bet, gam, &y[0], &a[0], &a_new[0], &q[0], &v[0])
+                        self.loads(t + h, &q[0], &v[0], &F[0])
+                        # R = M a_new + (1 + alpha) F_{n+1} - alpha F_n
+                        for i in range(n):
+                            R[i] = (1.0 + alpha) * F[i] - alpha * G_old[i]
+                        _rows_matvec_add(&self.mrow[0, 0], self.kb, n, &a_new[0], &R[0])
+                        self.tangent_rows(&q[0], &v[0], 1.0, (1.0 + alpha) * gam * h,
+                                          (1.0 + alpha) * bet * h2, &Jb[0])
+                        _rows_lu(&Jb[0], self.kb, n)
+                        _rows_lu_solve(&Jb[0], self.kb, n, &R[0])
+                        dqmax = 0.0
+                        for i in range(n):
+                            a_new[i] -= R[i]
+                            dq = fabs(bet * h2 * R[i])
+                            if dq > dqmax or not isfinite(dq):
+                                dqmax = dq if isfinite(dq) else 1e300
+                        total_it += 1
+                        if dqmax <= tol:
+                            converged = True
+                            break
+                    if it + 1 > worst:
+                        worst = it + 1
+                    if converged:
                         break
-                if it + 1 > worst:
-                    worst = it + 1
-                if dqmax > tol:
+                if not converged:
                     ok = False
                     break
                 # accept: state, and F_n for the next step

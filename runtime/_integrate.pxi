@@ -44,13 +44,18 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
     iterate) only when
     (a) an iteration contracts by less than ``slow_rate`` (theta > slow_rate),
     (b) h differs from the factorised step by more than ``refactor_ratio`` (relative), or
-    (c) Newton fails with a kept matrix (the step is retried with a fresh one before it counts
+    (c) Newton fails (the step is retried, with a fresh matrix, as below, before it counts
     as a failure). ``modified=False`` rebuilds it every iteration (full Newton, as hht).
     Predictor a_{n+1} = a_n (as hht), or with ``extrapolate`` and step control the linear
     extrapolation a_n + (a_n - a_{n-1}) h_n / h_{n-1} (7 % fewer iterations at u = 8: the
     error control keeps a smooth); not with a fixed step, where the stiff modes' a may
-    alternate from step to step (96 elements: Newton then diverged at the second step), and
-    a step that fails from it is tried again from a_n with a fresh matrix.
+    alternate from step to step (96 elements: Newton then diverged at the second step). A
+    step whose Newton fails is tried again from a_n with a fresh matrix (if it started from
+    an extrapolation or a kept matrix), then from the constant-displacement predictor
+    q_{n+1} = q_n, a_{n+1} = -(v_n / (beta h) + (1/2 - beta) a_n / beta): after a release from
+    a point load (the tip perturbation) a_n is dominated by the stiff modes (|a_0| = 1e5 at
+    144 elements), and a_{n+1} = a_n then moves q by h^2 a_n / 2 into the nonlinear range,
+    where Newton diverged at the first step on 96 and 144 elements.
 
     Step control (atol > 0 or rtol > 0; otherwise fixed h0, t_n = t0 + n h0): the local error
     of q is estimated as e = (beta - gamma/2 + 1/12) h^2 (a_{n+1} - a_n), the leading term of
@@ -155,12 +160,19 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
             else:
                 hs = h0
                 t_new = t0 + (steps + 1) * h0
-            # Newton on a_{n+1}, predictor a_{n+1} = a_n (or extrapolated)
+            # Newton on a_{n+1}: from a_n (or extrapolated); if that fails, from a_n with a
+            # fresh matrix, then from q_{n+1} = q_n (see the docstring)
             converged = False
-            for attempt in range(2):
+            plain_again = False
+            for attempt in range(3):
+                if attempt == 1 and not plain_again:
+                    continue
                 guess = extrapolate and adaptive and h_old > 0.0 and attempt == 0
                 for i in range(n):
-                    a_new[i] = a[i]
+                    if attempt == 2:  # q_{n+1} = q_n: the stiff forces stay as they are
+                        a_new[i] = -(y[n + i] / (beta * hs) + (0.5 - beta) / beta * a[i])
+                    else:
+                        a_new[i] = a[i]
                     if guess:
                         a_new[i] += (a[i] - a_old[i]) * hs / h_old
                 if modified and not stale and fabs(hs / h_fact - 1.0) > refactor_ratio:
@@ -209,10 +221,11 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
                     dq_prev = dqmax
                 if it + 1 > worst:
                     worst = it + 1
-                if converged or not (guess or (modified and not fresh)):
+                if converged:
                     break
-                stale = True  # failed from an extrapolation or with a kept matrix: once
-                retries += 1  # more from a_n with a fresh one
+                plain_again = guess or (modified and not fresh)
+                stale = True  # the next attempt with a fresh matrix
+                retries += 1
             if not converged:
                 stale = True
                 if adaptive and hs > 2.0 * h_min:

@@ -339,10 +339,11 @@ def _hht_modified(rhs, y0: np.ndarray, t0: float, h: float, nsteps: int, watch: 
     or better per iteration (2 factorisations in a 14400-step sweep point instead of one per
     iteration: 2.5 times faster), to the same tolerance (remaining error of q estimated
     below 1e-10; the records then agree with FirstOrder.hht's to about 1e-10, absolute).
-    No snapshots (FirstOrder.hht keeps them). Should modified Newton fail (its stopping
-    test needs a contraction below 0.99, which a correction stalled at round-off near the
-    tolerance does not show: the straight cantilever's first step at omega = 50.25), the
-    run is made by FirstOrder.hht, whose test is max |delta q| <= 1e-10."""
+    No snapshots (FirstOrder.hht keeps them). A step where modified Newton fails (its
+    stopping test needs a contraction below 0.99, which a correction stalled at round-off
+    near the tolerance does not show: the straight cantilever's first step at omega =
+    50.25) is retried by genalpha itself (a fresh matrix, then q_{n+1} = q_n); should the
+    run still fail, it is made by FirstOrder.hht, whose test is max |delta q| <= 1e-10."""
     from ._core import genalpha  # the module is imported already (rhs)
 
     coef = (0.0, -alpha, 0.5 - alpha, 0.25 * (1.0 - alpha) ** 2)

@@ -69,10 +69,13 @@ def test_stroboscopic_samples_unchanged(forced):
     assert np.ptp(old) > 1e-7  # the samples move (1e-6: the transient), 1000 times the tolerance
 
 
-def test_failed_modified_newton_falls_back_to_full_newton():
+def test_a_stalled_first_step_is_retried_from_constant_displacement():
     """The straight cantilever (Fig. 7a scene, u = 3.6) at omega = 50.25 from a 1e-3 tip
     perturbation: modified Newton's stopping test fails on the first step (the correction
-    stalls at round-off near 1e-10 without contracting); the run is FirstOrder.hht's."""
+    stalls at round-off near 1e-10 without contracting). genalpha retries the step with a
+    fresh matrix, then from q_1 = q_0, and runs; the records agree with FirstOrder.hht's to
+    the Newton tolerance (before the retries this case fell back on FirstOrder.hht, which
+    _hht_modified still does should every retry fail)."""
     scene = load_scene(SCENES / "fig7a_straight_u3p6.toml")
     model = an.build_model(scene)
     q = an._equilibrium(scene, model, 3.6, None)[model.free]
@@ -84,8 +87,9 @@ def test_failed_modified_newton_falls_back_to_full_newton():
     a = -HHT_ALPHA
     direct = _core.genalpha(fo, y0, 0.0, 200 * h, h, 0.0, a, 0.5 + a, 0.25 * (1 + a) ** 2,
                             watch, 0.0, h, atol=0.0, modified=True, newton_tol=1e-10)
-    assert direct["status"] == 1 and direct["steps"] == 0  # the case the fallback is for
+    assert direct["status"] == 0 and direct["steps"] == 200 and direct["retries"] >= 1
     got = dynamics._hht_modified(fo, y0, 0.0, h, 200, watch, 1, 0, HHT_ALPHA)
     ref = fo.hht(y0, 0.0, h, 200, watch, 1, 0, 0, dynamics.BLOW_UP, HHT_ALPHA)
     assert got[5] and got[4] == 200
-    np.testing.assert_array_equal(got[1], ref[1])  # the same loop: identical records
+    np.testing.assert_array_equal(got[1], direct["watched"][:200])
+    np.testing.assert_allclose(got[1], ref[1], rtol=0, atol=1e-8)

@@ -238,3 +238,25 @@ def test_fixed_steps_start_from_a_n_and_96_elements_step():
                            extrapolate=flag) for flag in (True, False)]
     assert [r["status"] for r in runs] == [0, 0] and runs[0]["steps"] == 200
     np.testing.assert_array_equal(runs[0]["y"], runs[1]["y"])
+
+
+def test_newton_retries_from_constant_displacement_after_a_release():
+    """Released from the tip perturbation (a point load's static shape), a_0 is dominated by
+    the stiff modes (|a_0| ~ 1e5 at 144 elements): Newton from a_1 = a_0 moved q into the
+    nonlinear range and diverged at the first step. Both HHT loops now retry that step from
+    q_1 = q_0 and run; they agree with each other."""
+    m = Model(paper_l_pipe(48), (Support(0, "clamped"),), Parameters(beta=0.5, Pi0=1e4),
+              flow=True)
+    m.set(u=8.0)
+    y0 = _start(m, 8.0)
+    assert np.abs(m.first_order()(0.0, y0)[m.n_free:]).max() > 1e4
+    step = dynamics.choose_step(m, y0[:m.n_free], integrator="hht")
+    watch = np.array(dynamics._tip_slots(m)[0], np.intp)
+    n = 20
+    _t, W, _S, y, done, ok, _its = m.first_order().hht(y0, 0.0, step.dt, n, watch, 1, 0, 0,
+                                                        1e6, -0.05)
+    assert ok and done == n
+    r = _core.genalpha(m.first_order(), y0, 0.0, n * step.dt, step.dt,
+                       *integrators.hht_parameters(-0.05), watch, 0.0, step.dt, modified=False)
+    assert r["status"] == 0 and r["steps"] == n
+    np.testing.assert_allclose(r["y"], y, rtol=0, atol=1e-8)
