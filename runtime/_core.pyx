@@ -709,56 +709,39 @@ cdef class FirstOrder:
     cdef void tangent_band(self, const double *q, const double *v, double cm, double cc,
                            double ck, double *J) noexcept nogil:
         """J = cm M + cc dF/dv + ck dF/dq on the free coordinates, band storage."""
-        cdef int i, kb = self.kb, nf = self.nf, rows = 2 * self.kb + 1
-        cdef const double *M = &self.mband[0, 0]
-        cdef const double *K
-        cdef const double *C
-        if self.banded:
-            K, C = &self.kband[0, 0], &self.cband[0, 0]
-            for i in range(rows * nf):
-                J[i] = cm * M[i] + ck * K[i]
-                J[i] += cc * C[i]
-        else:
-            for i in range(rows * nf):
-                J[i] = cm * M[i]
-        for i in range(nf):
-            self.qfull[self.free[i]] = q[i]
-        self.asm._band_add(self.asm._part(POT_T), &self.qfull[0], &self.vfull[0], ck,
-                           &self.pos[0], kb, nf, J)
-        if self.asm.has_nc and not self.banded:
-            for i in range(nf):
-                self.vfull[self.free[i]] = v[i]
-            self.asm._band_add(self.asm._part(NC_Q), &self.qfull[0], &self.vfull[0], ck,
-                               &self.pos[0], kb, nf, J)
-            self.asm._band_add(self.asm._part(NC_QD), &self.qfull[0], &self.vfull[0], cc,
-                               &self.pos[0], kb, nf, J)
+        self._tangent(q, v, cm, cc, ck, J, False)
 
     cdef void tangent_rows(self, const double *q, const double *v, double cm, double cc,
                            double ck, double *J) noexcept nogil:
         """tangent_band in row band storage (the stepping loops' iteration matrix)."""
-        cdef int i, kb = self.kb, nf = self.nf, rows = 2 * self.kb + 1
-        cdef const double *M = &self.mrow[0, 0]
+        self._tangent(q, v, cm, cc, ck, J, True)
+
+    cdef void _tangent(self, const double *q, const double *v, double cm, double cc,
+                       double ck, double *J, bint rows) noexcept nogil:
+        cdef int i, kb = self.kb, nf = self.nf, size = (2 * self.kb + 1) * self.nf
+        cdef const double *M = &self.mrow[0, 0] if rows else &self.mband[0, 0]
         cdef const double *K
         cdef const double *C
         if self.banded:
-            K, C = &self.krow[0, 0], &self.crow[0, 0]
-            for i in range(rows * nf):
+            K = &self.krow[0, 0] if rows else &self.kband[0, 0]
+            C = &self.crow[0, 0] if rows else &self.cband[0, 0]
+            for i in range(size):
                 J[i] = cm * M[i] + ck * K[i]
                 J[i] += cc * C[i]
         else:
-            for i in range(rows * nf):
+            for i in range(size):
                 J[i] = cm * M[i]
         for i in range(nf):
             self.qfull[self.free[i]] = q[i]
         self.asm._band_add(self.asm._part(POT_T), &self.qfull[0], &self.vfull[0], ck,
-                           &self.pos[0], kb, nf, J, True)
+                           &self.pos[0], kb, nf, J, rows)
         if self.asm.has_nc and not self.banded:
             for i in range(nf):
                 self.vfull[self.free[i]] = v[i]
             self.asm._band_add(self.asm._part(NC_Q), &self.qfull[0], &self.vfull[0], ck,
-                               &self.pos[0], kb, nf, J, True)
+                               &self.pos[0], kb, nf, J, rows)
             self.asm._band_add(self.asm._part(NC_QD), &self.qfull[0], &self.vfull[0], cc,
-                               &self.pos[0], kb, nf, J, True)
+                               &self.pos[0], kb, nf, J, rows)
 
     def hht(self, double[::1] y0, double t0, double dt, long nsteps, Py_ssize_t[::1] watch,
             long watch_every, long snap_every, long record_from, double bound, double alpha,
