@@ -114,6 +114,7 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
     cdef long by_h = 0, by_rate = 0
     cdef int worst = 0, status = 0, attempt
     cdef bint stale = True, converged = False, after_reject = False, fresh, guess = False
+    cdef bint plain_again = False
     cdef long nfixed = <long> ((t_end - t0) / h0 + 0.5) if not adaptive else 0
     with nogil:
         fo.loads(t0, &y[0], &y[n], &G_old[0])
