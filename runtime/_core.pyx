@@ -668,36 +668,20 @@ cdef class FirstOrder:
     cdef void loads(self, double t, const double *q, const double *v, double *F) noexcept nogil:
         """F(q, v, t) = f_pot(q) + f_nc(q, v) + sum_j b_j g_j(p, t) on the free coordinates:
         every term of the residual of eq. (5) but M a."""
-        cdef int i, nf = self.nf
-        self.potential(q, F)
-        if self.asm.has_nc and not self.banded:
-            for i in range(nf):
-                self.vfull[self.free[i]] = v[i]
-            memset(&self.fel[0], 0, self.asm.n * sizeof(double))
-            self.asm._vector_add(self.asm._part(NC_F), &self.qfull[0], &self.vfull[0],
-                                 &self.vfull[0], t, &self.fel[0])
-            for i in range(nf):
-                F[i] += self.fel[self.free[i]]
-        self.state_free(t, F)
-        if self.banded:
-            _rows_matvec2_add(&self.krow[0, 0], q, &self.crow[0, 0], v, self.kb, nf, F)
-
-    cdef void potential(self, const double *q, double *F) noexcept nogil:
-        """F = f_pot(q) on the free coordinates (leaves q in qfull)."""
-        cdef int i, nf = self.nf
+        cdef int i, j, nf = self.nf
+        cdef double g
         for i in range(nf):
             self.qfull[self.free[i]] = q[i]
         memset(&self.fel[0], 0, self.asm.n * sizeof(double))
         self.asm._vector_add(self.asm._part(POT_F), &self.qfull[0], &self.vfull[0],
-                             &self.vfull[0], 0.0, &self.fel[0])
+                             &self.vfull[0], t, &self.fel[0])
+        if self.asm.has_nc and not self.banded:
+            for i in range(nf):
+                self.vfull[self.free[i]] = v[i]
+            self.asm._vector_add(self.asm._part(NC_F), &self.qfull[0], &self.vfull[0],
+                                 &self.vfull[0], t, &self.fel[0])
         for i in range(nf):
             F[i] = self.fel[self.free[i]]
-
-    cdef void state_free(self, double t, double *F) noexcept nogil:
-        """F += the terms of F that do not depend on the state: the fixed coordinates' pull
-        through the flow band (banded) and the time loads sum_j b_j g_j(p, t)."""
-        cdef int i, j, nf = self.nf
-        cdef double g
         if self.banded:
             for i in range(nf):
                 F[i] += self.load[i]
@@ -705,6 +689,8 @@ cdef class FirstOrder:
             g = self.asm.law[j](&self.asm.p[0], t)
             for i in range(nf):
                 F[i] += self.B[j, i] * g
+        if self.banded:
+            _rows_matvec2_add(&self.krow[0, 0], q, &self.crow[0, 0], v, self.kb, nf, F)
 
     cdef void tangent_band(self, const double *q, const double *v, double cm, double cc,
                            double ck, double *J) noexcept nogil:
