@@ -467,8 +467,6 @@ cdef extern from "_rows.h" nogil:
                                                   int n, double *y) noexcept
 
 
-
-
 def rows_of_band(double[:, ::1] ab):
     """Row band storage (n, 2 kb + 1), rb[i, kb + j - i] = A[i, j], of a band-stored ab
     ((2 kb + 1, n), ab[kb + i - j, j] = A[i, j]); entries outside the matrix are 0."""
