@@ -8,7 +8,7 @@ OUT    ?= out
 JOBS   ?= 2
 
 .DEFAULT_GOAL := help
-.PHONY: help install generate check-generated build test test-fast bench report l-pipe gallery clean
+.PHONY: help install generate check-generated build lint test test-fast bench report l-pipe gallery clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 18
@@ -47,7 +47,10 @@ check-generated: install  ## fail if regenerating would change generated/
 	  if diff -ru generated $$tmp; then rm -rf $$tmp; \
 	  else rm -rf $$tmp; echo "generated/ is stale: run 'make generate' and commit it" >&2; exit 1; fi
 
-test: check-generated  ## the full test suite (CI runs this; well under 15 min)
+lint: install  ## the runtime's layers (import-linter's contract in pyproject.toml)
+	$(VENV)/bin/lint-imports
+
+test: check-generated lint  ## the full test suite (CI runs this; well under 15 min)
 	$(PY) -m pytest
 
 test-fast: install  ## skip the slow time integrations and the derivation tests

@@ -38,18 +38,19 @@ import sys, time
 t = [time.perf_counter()]
 import ancfpipe.cli
 t.append(time.perf_counter())
+from ancfpipe import timestep
 from ancfpipe import analyses as an, dynamics
 from ancfpipe.scene import load_scene
 scene = load_scene(sys.argv[1])
-model = an.build_model(scene)
+model = scene.model()
 an.preflight(scene, model)
 t.append(time.perf_counter())
 a = scene.analyses["response"]
-q = an._equilibrium(scene, model, a.u, None)
+q = an.common.equilibrium(scene, model, a.u, None)
 t.append(time.perf_counter())
 model.set(u=a.u)
-y0 = an.start_state(model, q[model.free], a.perturb_tip)
-step = dynamics.step_for(scene.numerics, model, q[model.free], None)
+y0 = dynamics.start_state(model, q[model.free], a.perturb_tip)
+step = timestep.step_for(scene.numerics, model, q[model.free], None)
 t.append(time.perf_counter())
 r = dynamics.simulate_with(scene.numerics, model, y0, a.t_end, step, record_from=a.record_from)
 t.append(time.perf_counter())

@@ -19,12 +19,11 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_kernels import machine  # noqa: E402
-
-from ancfpipe import dynamics, integrators, statics  # noqa: E402
+from ancfpipe import dynamics, integrators, record, statics, timestep  # noqa: E402
 from ancfpipe.geometry import paper_l_pipe  # noqa: E402
 from ancfpipe.model import Model, Parameters  # noqa: E402
 from ancfpipe.supports import Support  # noqa: E402
+from bench_kernels import machine  # noqa: E402
 
 T_END, RECORD_FROM = 50.0, 30.0
 
@@ -72,7 +71,7 @@ def main() -> int:
         lambda: _single(model, y0, atol), f"atol = {atol:.3g}")
     row("genalpha, the reported run alone, full Newton",
         lambda: _single(model, y0, atol, newton="full"), "tangent every iteration")
-    row("FirstOrder.hht, default step (dynamics.choose_step)", lambda: _hht(model, y0),
+    row("FirstOrder.hht, default step (timestep.choose_step)", lambda: _hht(model, y0),
         "alpha = -0.05, full Newton to 1e-10")
     row("RK4, default step (0.8 of the stability limit)",
         lambda: integrators.integrate(model, y0, T_END, method="rk4", record_from=RECORD_FROM,
@@ -98,9 +97,9 @@ def _result(t, tip, y, steps, newton, fact, note_atol=None):
 
 
 def _hht(model, y0):
-    """Today's FirstOrder.hht at dynamics.choose_step's HHT step, tip every step from 30."""
-    h = dynamics.choose_step(model, y0[:model.n_free], integrator="hht").dt
-    slots = np.array(dynamics._tip_slots(model)[0], np.intp)
+    """Today's FirstOrder.hht at timestep.choose_step's HHT step, tip every step from 30."""
+    h = timestep.choose_step(model, y0[:model.n_free], integrator="hht").dt
+    slots = np.array(record.tip_slots(model)[0], np.intp)
     n = int(round(T_END / h))
     every = max(1, int(round(0.01 / h)))
     t, W, _S, y, done, ok, (its, _worst) = model.first_order().hht(
@@ -110,7 +109,7 @@ def _hht(model, y0):
 
 def _single(model, y0, atol, newton="modified"):
     """One adaptive run at a given local tolerance, without the estimate's second run."""
-    h0 = dynamics.choose_step(model, y0[:model.n_free], integrator="hht").dt
+    h0 = timestep.choose_step(model, y0[:model.n_free], integrator="hht").dt
     r = integrators._run(model, model.first_order(), y0, 0.0, T_END, "genalpha",
                          integrators.genalpha_parameters(0.9), h0, atol, RECORD_FROM, 0.01,
                          None, newton, 1e-2)

@@ -28,7 +28,6 @@ import timeit
 from pathlib import Path
 
 import numpy as np
-
 from ancfpipe import _core
 
 REPO = Path(__file__).resolve().parents[1]
@@ -73,7 +72,6 @@ def l_mesh(n_side: int = 4):
 def lambdified(variant_name: str, names=KERNELS):
     """{kernel: evaluate(q, qd, qdd, ref, p, t, x, w) -> 8 or (8, 8)} via sympy.lambdify."""
     import sympy as sp
-
     from ancfpipe.derive import kinematics as kin
     from ancfpipe.derive import lagrange, shape
     from ancfpipe.derive.params import PARAMS

@@ -20,12 +20,11 @@ import numpy as np
 import scipy.linalg as sla
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_kernels import best_us, machine  # noqa: E402
-
-from ancfpipe import dynamics, statics  # noqa: E402
+from ancfpipe import dynamics, statics, timestep  # noqa: E402
 from ancfpipe.geometry import paper_l_pipe  # noqa: E402
 from ancfpipe.model import Model, Parameters  # noqa: E402
 from ancfpipe.supports import Support  # noqa: E402
+from bench_kernels import best_us, machine  # noqa: E402
 
 
 def numpy_rk4_step(f, y: np.ndarray, h: float) -> np.ndarray:
@@ -40,7 +39,6 @@ def numpy_rk4_step(f, y: np.ndarray, h: float) -> np.ndarray:
 def numpy_rhs(model: Model):
     """y' = f(y) with the elastic force from a vectorised lambdify of the same expressions."""
     import sympy as sp
-
     from ancfpipe.derive import kinematics as kin
     from ancfpipe.derive import lagrange, shape
     from ancfpipe.derive.params import PARAMS
@@ -98,8 +96,8 @@ def main() -> int:
     compiled = model.first_order()
     baseline = numpy_rhs(model)
     err = np.abs(compiled(0.0, y) - baseline(y)).max() / np.abs(baseline(y)).max()
-    rk = dynamics.choose_step(model, y[:model.n_free])
-    hh = dynamics.choose_step(model, y[:model.n_free], integrator="hht")
+    rk = timestep.choose_step(model, y[:model.n_free])
+    hh = timestep.choose_step(model, y[:model.n_free], integrator="hht")
     watch = np.array([0], dtype=np.intp)
 
     t_rhs_c = best_us(lambda: compiled(0.0, y))

@@ -32,13 +32,12 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as ancfpipe/__init__.py, b
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_kernels import best_us, machine  # noqa: E402
-from bench_runtime import numpy_rhs, numpy_rk4_step  # noqa: E402
-
-from ancfpipe import _core, dynamics, eigen, integrators, statics  # noqa: E402
+from ancfpipe import _core, dynamics, eigen, integrators, statics, timestep  # noqa: E402
 from ancfpipe.geometry import paper_l_pipe  # noqa: E402
 from ancfpipe.model import Model, Parameters  # noqa: E402
 from ancfpipe.supports import Support  # noqa: E402
+from bench_kernels import best_us, machine  # noqa: E402
+from bench_runtime import numpy_rhs, numpy_rk4_step  # noqa: E402
 
 U = 8.0
 
@@ -63,14 +62,14 @@ def measure(n_el: int) -> dict:
     out = {"n_free": model.n_free}
     out["rhs"] = best_us(lambda: fo(0.0, y))
     out["rhs_np"] = best_us(lambda: base(y), repeat=3)
-    rk = dynamics.choose_step(model, q)
+    rk = timestep.choose_step(model, q)
     watch = np.array([0], dtype=np.intp)
     steps = max(200, 40000 // n_el)
     out["rk4"] = min(once(lambda: fo.rk4(y, 0.0, rk.dt, steps, watch, 100, 0, 0, 1e6))
                      for _ in range(3)) / steps * 1e6
 
     out["rk4_np"] = best_us(lambda: numpy_rk4_step(base, y, rk.dt), repeat=3)
-    step = dynamics.choose_step(model, q, integrator="genalpha")
+    step = timestep.choose_step(model, q, integrator="genalpha")
     coef = integrators.coefficients("genalpha", 0.9)
     w = np.array([0, model.n_free], dtype=np.intp)
     n_imp = 200

@@ -27,11 +27,10 @@ import time
 from itertools import groupby
 from pathlib import Path
 
+import ancfpipe
 import numpy as np
-
 from ancfpipe import eigen
 from ancfpipe.classify import steady_motion
-import ancfpipe
 from ancfpipe.continuation import forced_branch, hopf_fit, limit_cycle_branch
 from ancfpipe.dynamics import simulate, tip_perturbation
 from ancfpipe.geometry import paper_l_pipe

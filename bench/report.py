@@ -42,14 +42,14 @@ import scipy  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_kernels import machine  # noqa: E402
-
+from ancfpipe import __version__, atomic, dynamics, eigen, record, statics, timestep  # noqa: E402
+from ancfpipe import accuracy as acc
 from ancfpipe import defaults as D  # noqa: E402
-from ancfpipe import __version__, accuracy as acc, atomic, dynamics, eigen, statics  # noqa: E402
 from ancfpipe.errors import ComputationError, InputError  # noqa: E402
 from ancfpipe.geometry import paper_l_pipe  # noqa: E402
 from ancfpipe.model import Model, Parameters  # noqa: E402
 from ancfpipe.supports import Support  # noqa: E402
+from bench_kernels import machine  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 HONEST = 3.0  # an estimate within this factor of the true error is honest (issue 8)
@@ -228,7 +228,7 @@ def spatial_section(rep: "Report", figs: Figures, quick: bool) -> dict:
         measure = {"u_cr": "abs", "tip u=3": "abs, max of X, Y", "tip u=8": "abs, max of X, Y",
                    "w u=0": "rel, max of 4", "w u=5": "rel, max of 4"}[name]
         trows.append([f"{name} ({measure})"] + [fmt(e, 2) for e in errs])
-        trows.append([f"  wall time (s)"] + [fmt(w, 2) for w in walls])
+        trows.append(["  wall time (s)"] + [fmt(w, 2) for w in walls])
     order_rows = [[name] + [fmt(o, 2) for o in orders] for name, _, _, orders in rows]
     nested_n = [n for n in (3, 6, 12, 24, 48) if n // 3 in pers]
     order_head = ["quantity"] + [f"{a}-{b}-{c}" for a, b, c in
@@ -603,12 +603,12 @@ def run_hht(case: Case, dt: float, alpha: float) -> Run:
     t0 = time.perf_counter()
     rhs = m.first_order()
     tw, W, _S, y, done, ok, (its, worst) = rhs.hht(case.y0, 0.0, dt, nsteps, watch, 1, 0, 0,
-                                                   dynamics.BLOW_UP, alpha)
+                                                   record.BLOW_UP, alpha)
     wall = time.perf_counter() - t0
     name = f"HHT a={alpha:g}"
     if not ok:
         why = ("Newton did not converge (12 iterations)" if np.all(np.isfinite(y))
-               and np.abs(y).max() < dynamics.BLOW_UP else "blew up")
+               and np.abs(y).max() < record.BLOW_UP else "blew up")
         return _failed(name, dt, f"{why} at t = {done * dt:.4g}", wall, done * dt)
     return Run(name, dt, tw, W[:, :2], W[:, 2:], wall, done, its / max(done, 1), "ok",
                done * dt)
@@ -829,7 +829,7 @@ def make_cases(quick: bool) -> list[Case]:
         (1, 2, 4, 8, 16, 32), 0.125))
     for c in cases:
         lam = eigen.spectrum(c.model, c.y0[:c.model.n_free]).lam
-        c.limit = dynamics.rk4_step_limit(lam)
+        c.limit = timestep.rk4_step_limit(lam)
     return cases
 
 
@@ -1216,7 +1216,7 @@ def stiff_section(quick: bool) -> dict:
             m = l_model(per, Pi0=Pi0)
             q = equilibrium(m, 5.0)
             spec = eigen.spectrum(m, q)
-            pred = dynamics.rk4_step_limit(spec.lam)
+            pred = timestep.rk4_step_limit(spec.lam)
             (lo, hi), wall = timed(rk4_measured_limit, m, q, pred)
             rho = float(np.abs(spec.lam).max())
             dev = max(abs(lo - pred), abs(hi - pred)) / pred
@@ -1227,7 +1227,7 @@ def stiff_section(quick: bool) -> dict:
             qf = equilibrium(mf, 5.0)
             case = Case("stiff", label, mf, np.concatenate([qf, np.zeros(mf.n_free)]), t_end,
                         (0.0, t_end), T / 8, 4, T, (), lambda x: x, ())
-            case.limit = dynamics.rk4_step_limit(eigen.spectrum(mf, qf).lam)
+            case.limit = timestep.rk4_step_limit(eigen.spectrum(mf, qf).lam)
             r1, r2 = run_hht(case, T / 1024, 0.0), run_hht(case, T / 2048, 0.0)
             k1, p1 = on_grid(r1, case.grid)
             k2, p2 = on_grid(r2, case.grid)
@@ -1367,7 +1367,7 @@ def stiff_text(rep: "Report", figs: Figures, stiff: dict) -> None:
     rep.add(f"""
 ## 4. Stiff cases: Pi0 from 1e2 to 1e8
 
-The L-pipe at u = 5 on 12 and 48 elements. **Predicted** RK4 limit: dynamics.rk4_step_limit
+The L-pipe at u = 5 on 12 and 48 elements. **Predicted** RK4 limit: timestep.rk4_step_limit
 from the eigenvalues of the linearised system at the equilibrium. **Measured**: bisection (12
 halvings of [0.5, 1.5] x predicted) on runs of 4000 RK4 steps from the equilibrium plus a
 random displacement of 1e-7 per coordinate (the equilibrium polished by Newton to round-off);
@@ -1683,7 +1683,7 @@ def reading(rep: "Report", wp: dict, stiff: dict, spatial: dict, checks: list) -
     st = stiff.get("limits", [])
     if st:
         devs = [d for *_, d, _w in st]
-        judge("The predicted RK4 limit (dynamics.rk4_step_limit from the eigenvalues) is the "
+        judge("The predicted RK4 limit (timestep.rk4_step_limit from the eigenvalues) is the "
               "real one: every measured limit is within 20 % of it (largest deviation "
               f"{100 * max(abs(d) for d in devs):.2g} %).",
               all(math.isfinite(d) and abs(d) <= 0.2 for d in devs))

@@ -11,11 +11,13 @@ import os as _os
 # choose.
 _os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-__version__ = "0.1.0"
+from .version import __version__  # noqa: E402 (after the BLAS setting)
+
+__all__ = ["__version__", "load"]
 
 
 def load(path):
-    """Read and validate a scene file: ``ancfpipe.load(path).run()`` (ancfpipe.scene.Scene)."""
-    from .scene import load_scene
+    """Read and validate a scene file: ``ancfpipe.load(path).run()`` (results.Case)."""
+    from .results import Case  # the analyses load with the first scene, not with the package
 
-    return load_scene(path)
+    return Case.load(path)

@@ -22,13 +22,17 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .dynamics import choose_step, simulate
-from .errors import ComputationError
+from .dynamics import simulate
 from .eigen import spectrum, stability, track
+from .errors import ComputationError
 from .geometry import build_pipe
+from .integrators import RANGE_FLOOR, amplification, coefficients
+from .jsonable import plain
 from .model import Model
-from .statics import continuation
+from .spectra import dominant_frequency
+from .statics import continuation, solve_tangent
 from .supports import Support
+from .timestep import choose_step
 
 #: Convergence order of the spatial error in the element size used by the estimators. Measured
 #: on the paper's L-pipe (docs/accuracy.md, spatial convergence): about 4 from 3 to 24
@@ -76,21 +80,9 @@ class Estimate:
 
     def as_dict(self) -> dict:
         """JSON-ready: value, error, method, wall_time (complex values as [re, im], NaN as None)."""
-        return {"value": _jsonable(self.value), "error": _jsonable(self.error),
+        return {"value": plain(self.value), "error": plain(self.error),
                 "method": self.method, "wall_time": self.wall_time,
                 "order": self.order}
-
-
-def _jsonable(x):
-    if x is None:
-        return None
-    a = np.asarray(x)
-    if np.iscomplexobj(a):
-        return _jsonable(np.stack([a.real, a.imag], axis=-1))
-    if a.ndim == 0:
-        v = float(a)
-        return v if math.isfinite(v) else None
-    return [_jsonable(v) for v in a]
 
 
 # --------------------------------------------------------------------------- Richardson
@@ -279,7 +271,6 @@ def newton_tip_error(model: Model, us: Sequence[float], q: np.ndarray) -> np.nda
     q[i] (full coordinates) at us[i]: |dq| at the tip with dq = K^-1 r, K the tangent of eq. (9)
     and r the residual of eq. (7) (one solve per state; zero where the tip is held). The
     model is left at its u."""
-    from .statics import solve_tangent
 
     pos = -np.ones(model.pipe.n_coords, dtype=int)
     pos[model.free] = np.arange(model.n_free)
@@ -340,7 +331,6 @@ def response_quantities(t: np.ndarray, tip: np.ndarray, rate: np.ndarray,
     window[0] long for every step dividing the window: with the end sample included its
     length, and the peak estimate, would move by O(h) with the step (3e-6 relative at
     h = 0.0025 on the u = 8 limit cycle, against 2e-7 without)."""
-    from .plots_response import dominant_frequency  # no matplotlib at import
 
     t = np.asarray(t, dtype=float)
     h = float(t[1] - t[0])
@@ -465,7 +455,6 @@ def relative_errors(error: dict[str, np.ndarray], value: dict[str, np.ndarray]) 
     """Relative errors in the keys of integrators.integrate's estimate, from absolute errors
     of response_quantities: ``tip_x_range`` and ``strobe`` relative to the tip-X range
     (at least RANGE_FLOOR), ``frequency`` to dominant_omega, ``max`` the largest."""
-    from .integrators import RANGE_FLOOR
 
     rng = float(value["tip_max"][0] - value["tip_min"][0])
     scale = max(abs(rng), RANGE_FLOOR)
@@ -584,14 +573,13 @@ def linearised_error(integrator: str, omega: float, h: float,
     R(i omega h), R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24; HHT: the Hilber-Hughes-Taylor
     matrix of integrators.coefficients). Small for omega h << 1: RK4 (omega h)^4 / 120 and
     (omega h)^5 / 144, HHT about (omega h)^2 / 12 and -alpha omega h / 2."""
-    from .integrators import _amplification, coefficients
 
     wh = float(omega) * h
     if integrator == "rk4":
         z = 1j * wh
         lam = 1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24
     else:
-        ev = np.linalg.eigvals(_amplification(*coefficients("hht", alpha=hht_alpha), wh))
+        ev = np.linalg.eigvals(amplification(*coefficients("hht", alpha=hht_alpha), wh))
         lam = complex(ev[np.argmax(np.abs(ev.imag))])  # the oscillating pair (the third: real)
     num = abs(math.atan2(lam.imag, lam.real))
     if integrator == "rk4":  # |R(i y)|^2 = 1 - y^6 / 72 + y^8 / 576, without cancellation

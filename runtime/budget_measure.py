@@ -5,12 +5,18 @@
 from __future__ import annotations
 
 import math
+import time
+import tracemalloc
 from collections.abc import Sequence
 
 import numpy as np
 
 from . import defaults as D
+from . import dynamics, eigen, statics, timestep
 from .budget import OMEGA_4
+from .geometry import paper_l_pipe
+from .model import Model, Parameters
+from .supports import Support
 
 
 def measure(per_segment: Sequence[int] = (4, 16, 32, 48), repeat: int = 3) -> dict[str, float]:
@@ -21,14 +27,6 @@ def measure(per_segment: Sequence[int] = (4, 16, 32, 48), repeat: int = 3) -> di
     on 2 cores). HHT is taken from the sizes whose first steps converge (at 144 elements the
     compiled HHT Newton fails at the first step with this step size).
     """
-    import time
-    import tracemalloc
-
-    from . import dynamics, eigen, statics
-    from .geometry import paper_l_pipe
-    from .model import Model, Parameters
-    from .supports import Support
-
     def best(fn, times: int = repeat) -> float:
         out = math.inf
         for _ in range(times):
@@ -68,7 +66,7 @@ def measure(per_segment: Sequence[int] = (4, 16, 32, 48), repeat: int = 3) -> di
             statics.tangent_and_scale = original
         path_tangents = steps  # one solve each (statics._path_tangent)
         rhs = m.first_order()
-        dt = dynamics.choose_step(m, q).dt
+        dt = timestep.choose_step(m, q).dt
         y0 = np.r_[q, np.zeros(m.n_free)]
         watch = np.zeros(0, dtype=np.intp)
         k_rk4, k_hht = 4000, 2000

@@ -31,7 +31,7 @@ import numpy as np
 
 from .dynamics import Response, simulate
 from .model import Model
-from .steady import STATIC_AMPLITUDE, maxima, on_period  # STATIC_AMPLITUDE: no motion below
+from .spectra import STATIC_AMPLITUDE, maxima, on_period, spectral_lines
 
 if TYPE_CHECKING:
     from .lyapunov import Exponents
@@ -63,28 +63,6 @@ def recurrence(samples: np.ndarray, max_period: int, tol: float) -> tuple[int | 
         errors.append(float(np.abs(s[n:] - s[:-n]).max()))
     found = next((n for n, e in enumerate(errors, 1) if e <= tol), None)
     return found, errors
-
-
-def spectral_lines(x: np.ndarray, dt: float, count: int = 6,
-                   floor: float = 1e-3) -> list[tuple[float, float]]:
-    """Up to ``count`` dominant lines (frequency in rad / unit time, amplitude) of x."""
-    x = np.asarray(x, float) - np.mean(x)
-    win = np.hanning(x.size)
-    X = np.abs(np.fft.rfft(x * win)) * 2 / win.sum()
-    w = 2 * np.pi * np.fft.rfftfreq(x.size, dt)
-    if x.size % 2 == 0 and X.size > 2:  # the Nyquist bin: mirrored (a sequence alternating
-        X = np.r_[X, X[-2]]             # between two values, e.g. period-2 strobe samples)
-        w = np.r_[w, 2 * w[-1] - w[-2]]
-    peaks = np.flatnonzero((X[1:-1] > X[:-2]) & (X[1:-1] >= X[2:])) + 1
-    peaks = peaks[X[peaks] >= floor * X.max()] if peaks.size else peaks
-    peaks = peaks[np.argsort(-X[peaks])][:count]
-    out = []
-    dw = w[1] - w[0]
-    for k in peaks:
-        a, b, c = np.log(X[k - 1:k + 2] + 1e-300)
-        shift = 0.5 * (a - c) / (a - 2 * b + c) if (a - 2 * b + c) != 0 else 0.0
-        out.append((float(w[k] + shift * dw), float(X[k])))
-    return out
 
 
 def commensurate(lines: list[tuple[float, float]], base: float, max_den: int,
@@ -234,8 +212,8 @@ def classify_response(model: Model, t: np.ndarray, x: np.ndarray, y_final: np.nd
     """Class of a recorded response (analyses.response) with its evidence.
 
     ``t``, ``x``: the uniform record of one tip coordinate (relative to the reference tip).
-    Section: the samples on whole forcing periods (steady.on_period; the record's spacing
-    divides the period) when forced, the maxima (steady.maxima) otherwise. With
+    Section: the samples on whole forcing periods (spectra.on_period; the record's spacing
+    divides the period) when forced, the maxima (spectra.maxima) otherwise. With
     ``lyapunov_time`` the largest exponent over that time from the final state
     ``y_final`` at ``t_final`` (lyapunov.lyapunov: RK4 with the exact tangent, its step),
     and the time it took in ``evidence["lyapunov"]["wall_time"]`` (s).

@@ -1,174 +1,30 @@
 # SPDX-License-Identifier: MIT
-"""Time integration of eq. (5) with the paper's fixed-step RK4, the whole loop in C.
+"""Time integration of eq. (5): ``simulate`` from a start state, the stepping loops in C.
 
-``simulate`` also runs the fixed-step HHT loop, and hands generalized-alpha, Newmark and any
-run with a ``tolerance`` to integrators.integrate (adaptive steps, an error estimate).
-
-The step is checked against the RK4 stability region for every eigenvalue of the linearised
-system at the start state (docs/model.md row 11: |lambda|max grows with Pi0 and the mesh, and
-RK4 is stable up to about 2.83/|lambda|max). Time is dimensionless (tau of eq. 4).
+The paper's fixed-step RK4 and the fixed-step HHT run here; generalized-alpha, Newmark and any
+run with a ``tolerance`` go to integrators.integrate (adaptive steps, an error estimate). The
+step is chosen and checked by ``timestep.choose_step``. Time is dimensionless (tau of eq. 4).
 """
 
 from __future__ import annotations
 
-import logging
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import defaults as D
-from .budget import memory_limit, out_of_memory, size
+from . import integrators
+from ._core import genalpha
 from .defaults import Numerics
-from .eigen import spectrum
 from .errors import ComputationError, InputError, param
+from .memory import out_of_memory
 from .model import Model
+from .record import BLOW_UP, check_record, tip_slots
 from .statics import SingularTangent, solve_tangent
+from .timestep import StepChoice, choose_step
 
-log = logging.getLogger("ancfpipe")
-BLOW_UP = 1e6  # |coordinate| or |rate| beyond this stops the run (pipe length is 1)
-IMPLICIT = ("hht", "genalpha", "newmark")  # step chosen by accuracy (choose_step)
 ADAPTIVE_ONLY = ("genalpha", "newmark")  # run by integrators.integrate even at a fixed step
-
-
-def rk4_amplification(z: np.ndarray) -> np.ndarray:
-    """|R(z)| of classical RK4, R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24."""
-    return np.abs(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24)
-
-
-def rk4_step_limit(lam: np.ndarray) -> float:
-    """Largest h with |R(h lambda)| <= 1 for every stable eigenvalue lambda (bisection).
-
-    Eigenvalues with Re lambda >= 0 (neutral or physically unstable modes) are held to the
-    imaginary-axis limit 2 sqrt(2)/|lambda|; they are never the stiff ones.
-    """
-    lam = lam[np.abs(lam) > 1e-12]
-    stiff = lam[np.abs(lam) >= 0.05 * np.abs(lam).max()]
-    h_max = np.inf
-    neutral = stiff[stiff.real >= 0]
-    if neutral.size:
-        h_max = 2 * math.sqrt(2) / float(np.abs(neutral).max())
-    z = stiff[stiff.real < 0]
-    if z.size:  # the same bisection for every z at once
-        lo, hi = np.zeros(z.size), 3.0 / np.abs(z)
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            ok = rk4_amplification(mid * z) <= 1.0 + 1e-12
-            lo = np.where(ok, mid, lo)
-            hi = np.where(ok, hi, mid)
-        h_max = min(h_max, float(lo.min()))
-    return float(h_max)
-
-
-def largest_magnitude(M: np.ndarray, C: np.ndarray, K: np.ndarray, iterations: int = 40
-                      ) -> float:
-    """An estimate of |lambda|max of the state matrix A = [[0, I], [-M^-1 K, -M^-1 C]]
-    (eq. 9) by power iteration from a fixed start: the geometric mean of the growth factors
-    ||A x|| / ||x|| over the last half of ``iterations`` (a single factor overshoots by orders
-    of magnitude, A being far from normal; the mean settles within a few per cent of
-    |lambda|max: the L-pipe, u = 0..8). It only names the RK4 limit in an implicit step's
-    note and StepChoice.rho."""
-    n = M.shape[0]
-    X = -np.linalg.solve(M, np.hstack([K, C]))
-    x = np.cos(np.arange(2 * n) * 1.3) + 0.1
-    x /= np.linalg.norm(x)
-    logs = []
-    for _ in range(iterations):
-        y = np.concatenate([x[n:], X @ x])
-        size = float(np.linalg.norm(y))
-        if not (size > 0.0 and math.isfinite(size)):
-            break
-        logs.append(math.log(size))
-        x = y / size
-    if not logs:
-        return 0.0
-    return math.exp(sum(logs[len(logs) // 2:]) / len(logs[len(logs) // 2:]))
-
-
-@dataclass(frozen=True)
-class StepChoice:
-    """The time step and why.
-
-    Attributes:
-        dt: step used. dt_max: RK4 stability limit at the start state. rho: |lambda|max.
-        stiffness: |lambda|max / smallest nonzero |lambda|. note: a sentence for the user.
-    """
-
-    dt: float
-    dt_max: float
-    rho: float
-    stiffness: float
-    note: str
-
-
-def choose_step(model: Model, q_free: np.ndarray, dt: float | None = None,
-                safety: float = D.RK4_SAFETY, period: float | None = None,
-                integrator: str = D.INTEGRATOR,
-                steps_per_period: int = D.STEPS_PER_PERIOD,
-                u: float | None = None) -> StepChoice:
-    """Choose the step: RK4 at safety * dt_max (dt > dt_max refused); the implicit methods
-    (HHT, generalized-alpha, Newmark) by accuracy, the same rule for all.
-
-    RK4 needs every eigenvalue (the dense eigen analysis, rk4_step_limit); the implicit
-    methods only the 4 lowest modes (eigen.spectrum(count=4)), with rho = |lambda|max
-    estimated (largest_magnitude) and dt_max = 2 sqrt(2) / rho reported as an estimate.
-
-    Implicit: 2 pi / (steps_per_period * omega_fast), omega_fast the larger of the 4th lowest |w|
-    and twice the forcing frequency. With ``period`` the step divides it exactly. ``u``:
-    the flow velocity (default the model's current one; the model is left as it was).
-    """
-    if integrator in IMPLICIT:  # only the lowest 4 modes set the step: no dense solve
-        spec = spectrum(model, q_free, u=u, count=4)
-        with model.at(u=u):
-            rho = max(largest_magnitude(*model.linearised(q_free)),
-                      float(np.abs(spec.lam).max()))
-        mag = np.abs(spec.lam)
-        low = float(mag[mag > 1e-9 * rho].min())
-        dt_max = 2 * math.sqrt(2) / rho  # about (the imaginary-axis limit)
-        fast = float(np.sort(np.abs(spec.w))[min(3, spec.w.size - 1)])
-        if period is not None:
-            fast = max(fast, 2.0 * 2 * math.pi / period)
-        step = float(dt) if dt is not None else 2 * math.pi / (steps_per_period * fast)
-        if period is not None:
-            step = period / math.ceil(period / step - 1e-9)
-        name = {"hht": "HHT", "genalpha": "generalized-alpha", "newmark": "Newmark"}[integrator]
-        note = (f"{name} step {step:.3g} ({2 * math.pi / (fast * step):.3g} steps per period of "
-                f"omega = {fast:.3g}; the RK4 limit would be about {dt_max:.3g})")
-        log.info(note)
-        return StepChoice(step, math.inf, rho, rho / low, note)
-    spec = spectrum(model, q_free, u=u)
-    lam = spec.lam
-    mag = np.abs(lam)
-    rho = float(mag.max())
-    low = float(mag[mag > 1e-9 * rho].min())
-    dt_max = rk4_step_limit(lam)
-    if integrator != "rk4":
-        raise InputError("integrator", f"unknown integrator {integrator!r}",
-                         f"use one of {', '.join(D.INTEGRATORS)}")
-    if dt is not None:
-        if dt > dt_max:
-            raise InputError("dt", f"{dt:.4g} is above the RK4 stability limit {dt_max:.4g} "
-                             f"(|lambda|max = {rho:.4g})",
-                             f"use dt <= {dt_max:.4g}, or leave dt out for {safety} of the limit")
-        step = float(dt)
-    else:
-        step = safety * dt_max
-    if period is not None:
-        step = period / math.ceil(period / step - 1e-9)
-    ratio = rho / low
-    note = (f"RK4 step {step:.3g} (limit {dt_max:.3g}, |lambda|max {rho:.3g})")
-    if ratio > 1e3:
-        note += (f"; stiff: |lambda|max/|lambda|min = {ratio:.3g}, the step is set by the axial "
-                 f"(Pi0) modes, {2 * math.pi / (low * step):.3g} steps per slowest period")
-    log.info(note)
-    return StepChoice(step, dt_max, rho, ratio, note)
-
-
-def step_for(numerics: Numerics, model: Model, q_free: np.ndarray, dt: float | None,
-             period: float | None = None) -> StepChoice:
-    """choose_step with the integrator settings of ``numerics``."""
-    return choose_step(model, q_free, dt, period=period, integrator=numerics.integrator,
-                       steps_per_period=numerics.steps_per_period)
 
 
 def simulate_with(numerics: Numerics, model: Model, y0: np.ndarray, t_end: float,
@@ -209,14 +65,6 @@ class Response:
     work: dict = field(default_factory=dict)
 
 
-def _tip_slots(model: Model) -> tuple[np.ndarray, np.ndarray]:
-    """Positions in y of the tip's x and y coordinates (-1 where fixed)."""
-    pos = -np.ones(model.pipe.n_coords, dtype=int)
-    pos[model.free] = np.arange(model.n_free)
-    i = 4 * model.pipe.tip_node
-    return pos[i:i + 2], model.q0[i:i + 2]
-
-
 def simulate(model: Model, y0: np.ndarray, t_end: float, t0: float = 0.0,
              dt: float | None = None, record_from: float | None = None, every: int = 1,
              snap_every: int = 0, period: float | None = None,
@@ -254,8 +102,6 @@ def _integrate(model: Model, y0, t_end, t0, dt, record_from, every, period, step
     t0 + k period (``period``, default the model's forcing period when forced), whose
     samples enter the error estimate. The estimate is always made (a second run).
     """
-    from . import integrators  # lazy: integrators imports this module
-
     n = model.n_free
     y0 = np.array(y0, dtype=float)
     if period is None and model.base and model.params.d0 != 0.0:
@@ -286,9 +132,9 @@ def _simulate(model: Model, y0, t_end, t0, dt, record_from, every, snap_every, p
     h = step.dt
     nsteps = int(round((t_end - t0) / h))
     rec = 0 if record_from is None else max(0, int(math.ceil((record_from - t0) / h - 1e-9)))
-    slots, fixed = _tip_slots(model)
+    slots, fixed = tip_slots(model)
     watch = np.array([s for s in slots if s >= 0] + [n + s for s in slots if s >= 0], np.intp)
-    _check_record(model, nsteps, rec, every, snap_every, watch.size, h)
+    check_record(model, nsteps, rec, every, snap_every, watch.size, h)
     try:
         rhs = model.first_order()
         if integrator == "hht" and snap_every == 0:
@@ -344,8 +190,6 @@ def _hht_modified(rhs, y0: np.ndarray, t0: float, h: float, nsteps: int, watch: 
     near the tolerance does not show: the straight cantilever's first step at omega =
     50.25) is retried by genalpha itself (a fresh matrix, then q_{n+1} = q_n); should the
     run still fail, it is made by FirstOrder.hht, whose test is max |delta q| <= 1e-10."""
-    from ._core import genalpha  # the module is imported already (rhs)
-
     coef = (0.0, -alpha, 0.5 - alpha, 0.25 * (1.0 - alpha) ** 2)
     r = genalpha(rhs, y0, t0, t0 + nsteps * h, h, *coef, watch, t0 + rec * h,
                  every * h if every > 0 else 0.0, atol=0.0, bound=BLOW_UP, modified=True,
@@ -358,30 +202,6 @@ def _hht_modified(rhs, y0: np.ndarray, t0: float, h: float, nsteps: int, watch: 
             int(r["steps"]), ok, (int(r["newton"]), int(r["worst"])))
 
 
-def record_bytes(model: Model, nsteps: int, start: int, every: int, snap_every: int,
-                 watched: int) -> int:
-    """Bytes of the record buffers of a run (_core's _Record: times and watched coordinates
-    every ``every`` steps, whole states every ``snap_every``) plus their copies made here (tip
-    and tip rate, snapshots in full coordinates)."""
-    n_rec = max(0, nsteps - start)
-    rows = n_rec // every + 1 if every > 0 else 0
-    snaps = n_rec // snap_every + 1 if snap_every > 0 else 0
-    return 8 * (rows * (1 + watched + 4) + snaps * (2 * model.n_free + model.pipe.n_coords))
-
-
-def _check_record(model: Model, nsteps: int, start: int, every: int, snap_every: int,
-                  watched: int, h: float) -> None:
-    """Refuse, before allocating, record buffers beyond budget.memory_limit()."""
-    need = record_bytes(model, nsteps, start, every, snap_every, watched)
-    if need > memory_limit():
-        samples = max(0, nsteps - start) // max(every, 1)
-        raise ComputationError(
-            f"recording {samples:.3g} samples ({nsteps:.3g} steps of dt = {h:.4g}) needs "
-            f"{size(need)} of memory, more than {size(memory_limit())} (the safe share of this "
-            "machine's RAM); record less: a shorter t_end, a later record_from or a larger "
-            "output_every")
-
-
 def tip_perturbation(model: Model, q_free: np.ndarray, dtip: tuple[float, float]) -> np.ndarray:
     """q_free plus the static shape of a tip load along ``dtip`` that moves the tip by |dtip|
     in that direction (eq. 9 tangent; the tip may also move a little across it).
@@ -390,7 +210,7 @@ def tip_perturbation(model: Model, q_free: np.ndarray, dtip: tuple[float, float]
     flow's follower stiffness the tip compliance can be nearly singular (the L-pipe near
     u = 10), and an exact fit then needs huge loads and a far-from-static start.
     """
-    slots, _ = _tip_slots(model)
+    slots, _ = tip_slots(model)
     if np.any(slots < 0):
         raise InputError("perturb_tip", "the tip position is held by a support",
                          "perturb a free end, or leave perturb_tip out")

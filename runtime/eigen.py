@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import defaults as D
+from ._core import arnoldi_extend
 from .errors import ComputationError, param
 from .model import Model
 from .statics import continuation
@@ -121,7 +122,7 @@ def lowest(M: np.ndarray, C: np.ndarray, K: np.ndarray, k: int) -> np.ndarray | 
     the conjugate of the last if it is complex, sorted by |lambda|; None when this path cannot
     give them (the caller then solves densely): K singular, or a problem too small to gain.
 
-    Shift-invert at 0: Arnoldi (_core.arnoldi_extend, CGS2) on
+    Shift-invert at 0: Arnoldi (arnoldi_extend, CGS2) on
     B = A^-1 = [[-K^-1 C, -K^-1 M], [I, 0]], whose largest eigenvalues 1/lambda are the
     wanted ones; the Krylov space grows until the residual estimate
     |h_{m+1,m} y_m| / |theta| of each of the k + GUARD largest Ritz values theta is below
@@ -132,8 +133,6 @@ def lowest(M: np.ndarray, C: np.ndarray, K: np.ndarray, k: int) -> np.ndarray | 
     semisimple multiple eigenvalue (a Krylov space holds one eigenvector of it): the tests
     compare with the dense solve across u.
     """
-    from . import _core
-
     n = M.shape[0]
     N = 2 * n
     m = min(N, k + GUARD + KRYLOV_EXTRA)
@@ -152,7 +151,7 @@ def lowest(M: np.ndarray, C: np.ndarray, K: np.ndarray, k: int) -> np.ndarray | 
     V[0] = v / np.linalg.norm(v)
     j = 0
     while True:
-        j = _core.arnoldi_extend(X, V, H, j, m)
+        j = arnoldi_extend(X, V, H, j, m)
         exact = j < m  # an invariant subspace
         m = j
         theta, Y = np.linalg.eig(H[:m, :m])

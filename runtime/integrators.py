@@ -2,7 +2,7 @@
 """Time integration of eq. (5) by method and tolerance: generalized-alpha (Chung and Hulbert
 1993) with local error control, its HHT and Newmark special cases, and the paper's RK4.
 
-The loops are compiled (``_core.genalpha`` in runtime/_integrate.pxi, ``FirstOrder.rk4``);
+The loops are compiled (``genalpha`` in runtime/_integrate.pxi, ``FirstOrder.rk4``);
 this module picks the coefficients, maps the user's ``tolerance`` (relative error of the
 reported response quantities) to the loop's local tolerance, and estimates the error reached
 by a second run (Richardson): see ``integrate``. Time is dimensionless (tau of eq. 4).
@@ -18,11 +18,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _core
-from .dynamics import BLOW_UP, _tip_slots, choose_step
+from ._core import genalpha
 from .errors import ComputationError, InputError
 from .model import Model
-from .steady import STATIC_AMPLITUDE
+from .record import BLOW_UP, tip_slots
+from .spectra import STATIC_AMPLITUDE, dominant_frequency
+from .timestep import choose_step
 
 METHODS = ("genalpha", "hht", "newmark", "rk4")
 LOCAL_PER_TOLERANCE = 0.2  # local atol = this * tolerance * tip range (u = 8: error ~ tolerance / 2)
@@ -41,7 +42,7 @@ ADAPTIVE_RHO = (0.5, 0.92)
 
 def genalpha_parameters(rho_inf: float) -> tuple[float, float, float, float]:
     """(alpha_m, alpha_f, gamma, beta) of Chung and Hulbert (1993) for spectral radius at
-    infinity rho_inf in [0, 1] (their eq. 25 and 17, 20, residual weights as in _core.genalpha):
+    infinity rho_inf in [0, 1] (their eq. 25 and 17, 20, residual weights as in genalpha):
     second order, unconditionally stable, least low-frequency dissipation for that rho_inf."""
     if not 0.0 <= rho_inf <= 1.0:
         raise InputError("numerics.rho_inf", f"{rho_inf!r} is outside [0, 1]",
@@ -78,10 +79,10 @@ def spectral_radius(rho_inf: float, omega_h: float) -> float:
     """Spectral radius of the generalized-alpha amplification matrix for the undamped linear
     oscillator x'' + w^2 x = 0 at w h = omega_h (Chung and Hulbert 1993, eq. 13)."""
     am, af, g, b = genalpha_parameters(rho_inf)
-    return float(np.abs(np.linalg.eigvals(_amplification(am, af, g, b, omega_h))).max())
+    return float(np.abs(np.linalg.eigvals(amplification(am, af, g, b, omega_h))).max())
 
 
-def _amplification(am: float, af: float, g: float, b: float, wh: float) -> np.ndarray:
+def amplification(am: float, af: float, g: float, b: float, wh: float) -> np.ndarray:
     """Amplification matrix of (x, h v, h^2 a) for x'' + w^2 x = 0, h = 1, w = wh."""
     w2 = wh * wh
     # unknowns at n+1: x1 = x + v + (1/2 - b) a + b a1, v1 = v + (1 - g) a + g a1,
@@ -129,11 +130,10 @@ class Integration:
 def quantities(t: np.ndarray, tip: np.ndarray, strobe_tip: np.ndarray) -> dict:
     """The reported response quantities: tip-X range (max - min over the record), dominant
     angular frequency of tip X (plots.dominant_frequency; NaN when too short or at rest:
-    amplitude below steady.STATIC_AMPLITUDE, where a frequency means nothing) and
+    amplitude below spectra.STATIC_AMPLITUDE, where a frequency means nothing) and
     the stroboscopic tip samples."""
     freq = math.nan
     if t.size >= 4 and np.ptp(tip[:, 0]) > 2.0 * STATIC_AMPLITUDE:  # no frequency at rest
-        from .plots_response import dominant_frequency  # no matplotlib at import
         freq = float(dominant_frequency(t, tip[:, 0]))
     return {"tip_x_range": float(np.ptp(tip[:, 0])) if t.size else math.nan,
             "frequency": freq, "strobe": np.array(strobe_tip)}
@@ -153,7 +153,7 @@ def _relative_errors(fine: dict, coarse: dict, divisor: float) -> dict:
 
 
 def _watch(model: Model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    slots, fixed = _tip_slots(model)
+    slots, fixed = tip_slots(model)
     if np.any(slots < 0):
         raise InputError("analysis.response", "the tip is held by a support",
                          "record a free end")
@@ -225,7 +225,7 @@ def _run(model: Model, fo, y0: np.ndarray, t0: float, t_end: float, method: str,
     am, af, g, b = coef
     if strobe_period and atol <= 0.0:  # a fixed step divides the period
         h = strobe_period / math.ceil(strobe_period / h - 1e-9)
-    r = _core.genalpha(fo, y0, t0, t_end, h, am, af, g, b, watch, record_from, record_dt,
+    r = genalpha(fo, y0, t0, t_end, h, am, af, g, b, watch, record_from, record_dt,
                        strobe_period or 0.0, atol=atol, bound=BLOW_UP,
                        modified=(newton == "modified"),
                        newton_tol=newton_tol if atol <= 0 else newton_tol * atol)
@@ -233,7 +233,7 @@ def _run(model: Model, fo, y0: np.ndarray, t0: float, t_end: float, method: str,
     return r
 
 
-def _check_adaptive(method: str, rho_inf: float, alpha: float) -> None:
+def check_adaptive(method: str, rho_inf: float, alpha: float) -> None:
     """Refuse a tolerance where the step control fails (ADAPTIVE_RHO)."""
     lo, hi = ADAPTIVE_RHO
     if method == "newmark":
@@ -320,7 +320,7 @@ def integrate(model: Model, y0: np.ndarray, t_end: float, *, t0: float = 0.0,
         raise InputError("numerics.tolerance", f"{tolerance!r} is not in (0, 1)",
                          "give a relative error such as 1e-3")
     if tolerance is not None:
-        _check_adaptive(method, rho_inf, alpha)
+        check_adaptive(method, rho_inf, alpha)
     record_from = t0 if record_from is None else float(record_from)
     every = 0.01 if every is None else float(every)
     coef = None if method == "rk4" else coefficients(method, rho_inf, alpha)

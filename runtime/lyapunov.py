@@ -2,7 +2,7 @@
 """Lyapunov exponents from the variational equations (Benettin et al. 1980), in the core.
 
 The state y = [q_free, qd_free] and k tangent vectors are stepped together by the paper's
-RK4 with the exact Jacobian (``_core.Variational``, runtime/_variational.pxi) and
+RK4 with the exact Jacobian (``Variational``, runtime/_variational.pxi) and
 re-orthonormalised (QR by modified Gram-Schmidt) every ``renorm`` steps; the exponents are
 the time averages of the logs of the QR diagonal. Exponents are per unit dimensionless time
 tau (eq. 4); ``per_period`` multiplies by the forcing period.
@@ -22,10 +22,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _core
-from .dynamics import BLOW_UP, StepChoice, choose_step
+from ._core import Variational
 from .errors import ComputationError, InputError
 from .model import Model
+from .record import BLOW_UP
+from .timestep import StepChoice, choose_step
 
 
 @dataclass(frozen=True)
@@ -141,7 +142,7 @@ def lyapunov(model: Model, y0: np.ndarray, duration: float, t0: float = 0.0, k: 
     rng = np.random.default_rng(seed)
     V0 = np.ascontiguousarray(np.linalg.qr(rng.standard_normal((2 * n, k)))[0].T)
     nsteps = every * max(1, int(round(duration / (every * h))))
-    logs, y, _, done, ok = _core.Variational(rhs).benettin(y0, V0, t, h, nsteps, every, BLOW_UP)
+    logs, y, _, done, ok = Variational(rhs).benettin(y0, V0, t, h, nsteps, every, BLOW_UP)
     if not ok:
         raise ComputationError(f"the motion or its tangent blew up at t = {t + done * h:.6g} "
                                "(check u and d0, or renormalise more often)")

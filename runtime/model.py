@@ -4,7 +4,7 @@
 Global coordinates: node i holds [x, y, x', y'] at 4i..4i+3 (dimensionless, lengths / L).
 The residual of eq. (5) on the full coordinates is
     r(q, qd, qdd, t) = M qdd + f_pot(q) + f_nc(q, qd) + sum_j b_j g_j(t),
-in the roles of the generated contract, composed by ``_core.Assembly``: in the paper's model
+in the roles of the generated contract, composed by ``Assembly``: in the paper's model
 f_pot = dU_el/dq (the only nonlinear part), f_nc = K_u q + C qd (the flow) and the one time
 load b w_b_dd(t) (the base motion). Supports eliminate coordinates (DofMap); the fixed ones keep
 their reference values.
@@ -19,13 +19,13 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from . import _core
 from . import defaults as D
+from ._core import Assembly, FirstOrder, band_cholesky, find_variant, parameters, shape_values
 from .errors import ComputationError, InputError, param
 from .geometry import Pipe
 from .supports import DofMap, Support, build_dofmap
 
-_PARAMETERS = _core.parameters()  # the generated table: [(name, default, meaning)] by slot
+_PARAMETERS = parameters()  # the generated table: [(name, default, meaning)] by slot
 _DEFAULT = {name: default for name, default, _ in _PARAMETERS}
 #: Generated parameters that Parameters has no field for: those of terms added in derive/
 #: (docs/extending.md), name -> (default, meaning). Scenes accept them in [parameters].
@@ -37,7 +37,7 @@ TERM_PARAMETERS = {name: (default, meaning) for name, default, meaning in _PARAM
 class Parameters:
     """Dimensionless parameters of eq. (4) and the base excitation w_b = d0 sin(omega t) e.
 
-    Bound to the kernels by the generated names (``_core.parameters()``): each field by its
+    Bound to the kernels by the generated names (``parameters()``): each field by its
     own name, ``direction`` as (ex, ey), and ``extra`` holds any further generated parameter
     as ((name, value), ...), e.g. a term added in derive/ (docs/extending.md). Defaults are
     the generated ones.
@@ -125,10 +125,10 @@ class Model:
 
     def _assemble(self) -> None:
         """The composer for the current kernel choice (flow, base) and parameters."""
-        self.variants = [_core.find_variant(bool(c), self.flow, self.base)
+        self.variants = [find_variant(bool(c), self.flow, self.base)
                          for c in self.pipe.curved]
         x, w = gauss_rule(self.gauss_points)
-        self._asm = _core.Assembly(self.variants,
+        self._asm = Assembly(self.variants,
                                    np.ascontiguousarray(self.pipe.element_reference()),
                                    np.ascontiguousarray(self.pipe.element_dofs()),
                                    self.pipe.n_coords, self.params.vector(), x, w)
@@ -243,13 +243,13 @@ class Model:
         """Points (n, 2) on the deformed centre line, Hermite-interpolated per element."""
         xi = np.linspace(0.0, 1.0, per_element, endpoint=False)
         q = np.asarray(q_full).reshape(-1, 4)
-        out = [_core.shape_values(xi, float(l)) @ np.r_[q[e], q[e + 1]].reshape(4, 2)
+        out = [shape_values(xi, float(l)) @ np.r_[q[e], q[e + 1]].reshape(4, 2)
                for e, l in enumerate(self.pipe.element_length)]
         out.append(q[-1, :2][None, :])
         return np.vstack(out)
 
     # -- stepping -------------------------------------------------------------------------
-    def first_order(self) -> _core.FirstOrder:
+    def first_order(self) -> FirstOrder:
         """The compiled right-hand side y' = f(t, y), y = [q_free, qd_free] (eq. 5)."""
         f = self._free
         M = self._mass[np.ix_(f, f)]
@@ -264,16 +264,16 @@ class Model:
                     else np.zeros(f.size))
             bands = (to_band(C[np.ix_(f, f)], kb), to_band(K[np.ix_(f, f)], kb),
                      np.array(load, dtype=float))
-        return _core.FirstOrder(self._asm, np.array(f, dtype=np.intp),
+        return FirstOrder(self._asm, np.array(f, dtype=np.intp),
                                 np.array(self.full(self.q0[f]), dtype=float), self._mass_chol,
                                 to_band(M, kb), *bands)
 
 
 def _band_cholesky(ub: np.ndarray, gauss_points: int) -> np.ndarray:
-    """Upper band Cholesky factor of the mass matrix (_core.band_cholesky), or a
+    """Upper band Cholesky factor of the mass matrix (band_cholesky), or a
     ComputationError naming the fix when under-integration leaves it indefinite."""
     try:
-        return _core.band_cholesky(ub)
+        return band_cholesky(ub)
     except ValueError as err:
         raise ComputationError(
             f"the mass matrix is {str(err).removeprefix('the matrix is ')}: "

@@ -2,7 +2,7 @@
 """What every plot module shares: stand-alone Agg figures, atomic PNG output, checked arrays.
 
 Matplotlib is imported when the first figure is made, not with this module: the array
-helpers (and plots_response.dominant_frequency) serve runs without plots (``--no-plots``).
+helpers serve runs without plots (``--no-plots``).
 """
 
 from __future__ import annotations
@@ -10,7 +10,6 @@ from __future__ import annotations
 import io
 import os
 from pathlib import Path
-
 from typing import TYPE_CHECKING
 
 import numpy as np

@@ -28,7 +28,7 @@ from .plot_common import (
     _save,
     _shape_axes,
 )
-from .plots_response import dominant_frequency, response
+from .plots_response import response
 
 _BLUE_BLACK = LinearSegmentedColormap.from_list("blue_black", ["#1f5bff", "#000000"])
 
@@ -36,7 +36,6 @@ __all__ = [
     "argand",
     "bifurcation",
     "configurations",
-    "dominant_frequency",
     "frequencies_vs_u",
     "gallery_index",
     "mode_shapes",

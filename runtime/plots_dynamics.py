@@ -11,7 +11,6 @@ import numpy as np
 
 from .plot_common import PathLike, _new_figure, _save
 
-
 #: Marker per bifurcation kind on a branch plot.
 KIND_MARKERS = {"fold": ("v", "tab:red"), "period-doubling": ("D", "tab:purple"),
                 "neimark-sacker": ("*", "tab:green"), None: ("x", "tab:orange")}

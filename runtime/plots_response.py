@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""Time-response pictures: history, spectrum and Poincare section; the dominant frequency."""
+"""Time-response pictures: history, spectrum and Poincare section."""
 
 from __future__ import annotations
 
@@ -8,64 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from .plot_common import _NO_FORCING, PathLike, _dot_label, _new_figure, _save
-
-
-def _uniform_step(t: np.ndarray) -> float:
-    """Time step of a uniform, increasing time grid; ValueError otherwise."""
-    t = np.asarray(t, dtype=float).ravel()
-    if t.size < 4:
-        raise ValueError("need at least 4 time samples")
-    steps = np.diff(t)
-    dt = float(np.mean(steps))
-    if not np.isfinite(dt) or dt <= 0 or np.max(np.abs(steps - dt)) > 1e-6 * dt:
-        raise ValueError("t must be uniformly spaced and increasing")
-    return dt
-
-
-def _power_spectrum(t: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Hann-windowed |FFT|^2 of x minus its mean versus angular frequency omega = 2 pi f."""
-    dt = _uniform_step(t)
-    x = np.asarray(x, dtype=float).ravel()
-    if x.size != np.asarray(t).size:
-        raise ValueError("t and x must have the same length")
-    if not np.all(np.isfinite(x)):
-        raise ValueError("x has non-finite samples")
-    spectrum = np.fft.rfft((x - x.mean()) * np.hanning(x.size))
-    omega = 2.0 * np.pi * np.fft.rfftfreq(x.size, dt)
-    return omega, np.abs(spectrum) ** 2
-
-
-def _peak(omega: np.ndarray, power: np.ndarray) -> tuple[float, float]:
-    """Largest non-DC peak: (interpolated omega, peak power); (nan, 0) for a flat signal."""
-    if power.size < 2 or not np.any(power[1:] > 0):
-        return float("nan"), 0.0
-    k = int(np.argmax(power[1:])) + 1
-    shift = 0.0
-    if k + 1 < power.size:
-        a, b, c = np.log(np.maximum(power[k - 1 : k + 2], np.finfo(float).tiny))
-        denom = a - 2.0 * b + c
-        shift = 0.5 * (a - c) / denom if denom < 0 else 0.0
-    d_omega = omega[1] - omega[0]
-    return float(omega[k] + shift * d_omega), float(power[k])
-
-
-def dominant_frequency(t: np.ndarray, x: np.ndarray) -> float:
-    """Angular frequency omega of the largest spectral peak of x(t).
-
-    Uses the Hann-windowed power spectrum of x minus its mean and a parabolic interpolation of
-    the log spectrum around the peak bin.
-
-    Args:
-        t: Uniformly spaced dimensionless time tau.
-        x: Signal samples, same length.
-
-    Returns:
-        omega (rad per unit of tau); NaN if x is constant.
-
-    Raises:
-        ValueError: If t is not uniform, lengths differ or x is not finite.
-    """
-    return _peak(*_power_spectrum(t, x))[0]
+from .spectra import largest_peak, power_spectrum
 
 
 def _spectrum_limit(omega: np.ndarray, power: np.ndarray, peak_omega: float) -> float:
@@ -81,11 +24,11 @@ def _spectrum_panel(ax, t: np.ndarray, x: np.ndarray, omega_max: float | None) -
     ax.set_title("power spectrum")
     ax.set_xlabel(r"$\omega$")
     try:
-        omega, power = _power_spectrum(t, x)
+        omega, power = power_spectrum(t, x)
     except ValueError as err:
         ax.text(0.5, 0.5, str(err), ha="center", va="center", transform=ax.transAxes)
         return
-    peak_omega, peak_power = _peak(omega, power)
+    peak_omega, peak_power = largest_peak(omega, power)
     if peak_power <= 0:
         ax.text(0.5, 0.5, "constant signal", ha="center", va="center", transform=ax.transAxes)
         return

@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: MIT
-"""Typed results of a scene's analyses, and ``run``: the library's form of ``ancfpipe run``.
+"""Typed results of a scene's analyses, ``run`` (the library's form of ``ancfpipe run``) and
+``Case``, the scene that ``ancfpipe.load`` returns: a Scene with ``run``.
 
 Each analysis gives a dataclass holding its summary (the dict that summary.json stores), its
 arrays as named fields and the files written. Coordinates are full (node i holds
@@ -9,7 +10,9 @@ coordinates are ``result.free(q)`` and full ones ``result.full(q_free)`` alike.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
+import os
 import tempfile
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -17,7 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .scene import Scene
+from .analyses import ANALYSES, preflight
+from .folder import run_scene
+from .scene import load_scene
+from .scene_types import Scene
 from .supports import DofMap
 
 
@@ -168,16 +174,12 @@ def run(scene: Scene, outdir: str | Path | None = None, analyses: Sequence[str] 
         progress: Callable[[str], None] | None = None) -> Results:
     """Run the scene's analyses (all, or ``analyses``) as ``ancfpipe run`` does.
 
-    With ``outdir`` the output-folder contract of the command line holds (cli.run_scene:
-    staged, summary.json last); without it nothing is written (plots go to a temporary
-    folder that is removed). Raises InputError or ComputationError as the command line's
-    exit codes 2 and 1.
+    With ``outdir`` the output-folder contract holds (folder.run_scene: staged,
+    summary.json last); without it nothing is written (plots go to a temporary folder that is
+    removed). Raises InputError or ComputationError as the command line's exit codes 2 and 1.
     """
-    from . import analyses as an
-    from .cli import run_scene
-
-    model = an.build_model(scene)
-    an.preflight(scene, model)
+    model = scene.model()
+    preflight(scene, model)
     dofmap = model.dofmap
     names = list(scene.analyses) if analyses is None else list(analyses)
     if outdir is not None:
@@ -196,9 +198,35 @@ def run(scene: Scene, outdir: str | Path | None = None, analyses: Sequence[str] 
     with tempfile.TemporaryDirectory(prefix="ancfpipe-") as tmp:
         for name in names:
             # (a sweep's checkpoints go with the temporary folder)
-            summary, arrays, _pngs = an.ANALYSES[name](scene, model, scene.analyses[name],
+            summary, arrays, _pngs = ANALYSES[name](scene, model, scene.analyses[name],
                                                        Path(tmp), progress)
             out[name] = RESULT_TYPES[name](name, summary,
                                            {k: np.asarray(v) for k, v in arrays.items()},
                                            dofmap)
     return Results(out)
+
+
+@dataclass(frozen=True, eq=False)
+class Case(Scene):
+    """A validated scene that runs itself: what ``ancfpipe.load`` returns.
+
+    The scene's data and ``model()`` are Scene's (the analyses read only those); this adds
+    ``load`` and ``run``, which need the analyses above the scene.
+    """
+
+    @staticmethod
+    def of(scene: Scene) -> Case:
+        """The Case of a validated Scene (scene.parse_scene's, say): the same data."""
+        return Case(**{f.name: getattr(scene, f.name) for f in dataclasses.fields(scene)})
+
+    @staticmethod
+    def load(path: str | os.PathLike[str]) -> Case:
+        """Read and validate a TOML scene file (scene.load_scene)."""
+        return Case.of(load_scene(path))
+
+    def run(self, outdir: str | os.PathLike[str] | None = None,
+            analyses: Sequence[str] | None = None,
+            progress: Callable[[str], None] | None = None) -> Results:
+        """Run the analyses as ``ancfpipe run`` does (``run``); without ``outdir`` nothing
+        is written."""
+        return run(self, outdir, analyses, progress)

@@ -20,6 +20,7 @@ from . import defaults as D
 from .defaults import Numerics
 from .errors import InputError
 from .geometry import MAX_HEADING, Arc, Pipe, Segment, Straight, build_pipe
+from .integrators import check_adaptive
 from .model import TERM_PARAMETERS
 from .scene_types import (  # noqa: F401 (ScaledParameters: re-exported with the others)
     Analysis,
@@ -174,10 +175,8 @@ def _check_tolerance(t: _Table, numerics: Numerics) -> None:
     if numerics.integrator == "rk4":
         raise t.error("tolerance", "RK4 is fixed-step (the paper's scheme)",
                       'use integrator = "genalpha" with a tolerance, or leave tolerance out')
-    from .integrators import _check_adaptive  # lazy: the compiled core, only when needed
-
     try:
-        _check_adaptive(numerics.integrator, numerics.rho_inf, numerics.hht_alpha)
+        check_adaptive(numerics.integrator, numerics.rho_inf, numerics.hht_alpha)
     except InputError as err:
         raise err.with_source(t.source) from None
 

@@ -7,21 +7,18 @@ Built by ancfpipe.scene (parse_scene, load_scene), which re-exports every name h
 from __future__ import annotations
 
 import math
-import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Union
+from typing import Union
 
 import numpy as np
 
 from .defaults import Numerics
 from .geometry import Pipe, Segment, unit_vector
+from .memory import memory_guard
+from .model import Model, Parameters
 from .supports import DofMap, Support, build_dofmap
 from .units import Dimensionless, Physical, to_dimensionless
-
-if TYPE_CHECKING:
-    from .model import Model
-    from .results import Results
 
 __all__ = [
     "Analysis",
@@ -323,26 +320,46 @@ class Scene:
         """Return the DofMap of the dimensionless pipe and the supports."""
         return build_dofmap(self.pipe(), self.supports)
 
-    # -- the library API: reads like the command line ------------------------------------
-    @staticmethod
-    def load(path: str | os.PathLike[str]) -> Scene:
-        """Read and validate a TOML scene file (``load_scene``)."""
-        from .scene import load_scene
-
-        return load_scene(path)
-
     def model(self) -> Model:
-        """The scene's Model (analyses.build_model): flow kernels if any analysis needs them,
-        excitation kernels if forced, at the scene's u and excitation."""
-        from .analyses import build_model
+        """The scene's Model: flow kernels if any analysis needs u != 0 (``needs_flow``),
+        excitation kernels if forced, at the scene's u (0 without flow kernels) and
+        excitation."""
+        return _build_model(self)
 
-        return build_model(self)
 
-    def run(self, outdir: str | os.PathLike[str] | None = None,
-            analyses: Sequence[str] | None = None,
-            progress: Callable[[str], None] | None = None) -> Results:
-        """Run the analyses as ``ancfpipe run`` does; typed results (ancfpipe.results.run).
-        Without ``outdir`` nothing is written."""
-        from .results import run
+def needs_flow(scene: Scene) -> bool:
+    """True if any analysis of the scene runs at u != 0 or scans u (flow kernels needed)."""
+    base_u = scene.dimensionless().u
+    for a in scene.analyses.values():
+        if isinstance(a, StabilityAnalysis):
+            return True
+        if isinstance(a, BifurcationAnalysis) and (a.parameter == "u" or base_u != 0.0):
+            return True
+        if isinstance(a, StaticAnalysis) and any(u != 0.0 for u in a.u):
+            return True
+        if isinstance(a, (ModesAnalysis, ResponseAnalysis)) and a.u != 0.0:
+            return True
+    return not scene.analyses and base_u != 0.0
 
-        return run(self, outdir, analyses, progress)
+
+@memory_guard("building the model")
+def _build_model(scene: Scene) -> Model:
+    """The scene's Model: flow kernels if any analysis needs u != 0, excitation kernels if forced.
+
+    Args:
+        scene: A validated scene.
+
+    Returns:
+        The Model at the scene's u (0 without flow kernels) and excitation.
+    """
+    d = scene.dimensionless()
+    flow = needs_flow(scene)
+    exc = scene.excitation
+    params = Parameters(
+        u=d.u if flow else 0.0, beta=d.beta, Pi0=d.Pi0,
+        d0=exc.d0 if exc else 0.0, omega=exc.omega if exc else 0.0,
+        direction=exc.vector() if exc else (1.0, 0.0),
+        extra=getattr(scene.parameters, "extra", ()),
+    )
+    return Model(scene.pipe(), scene.supports, params, flow=flow, base=exc is not None,
+                 gauss_points=scene.numerics.gauss_points)

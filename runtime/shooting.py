@@ -2,7 +2,7 @@
 """Periodic orbits by shooting, their Floquet multipliers and how they lose stability.
 
 The period map P(y0) = y(t0 + T) of the paper's fixed-step RK4 is differentiated exactly by
-the variational equations in the core (``_core.Variational.monodromy``, the derivative of
+the variational equations in the core (``Variational.monodromy``, the derivative of
 the discrete map), and Newton solves P(y0) = y0:
 
 - forced motion: T = n 2 pi / omega (period-n), t0 the forcing phase;
@@ -26,10 +26,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _core
-from .dynamics import BLOW_UP, _tip_slots, choose_step
+from ._core import FirstOrder, Variational
 from .errors import ComputationError, InputError
 from .model import Model
+from .record import BLOW_UP, tip_slots
+from .timestep import choose_step
 
 UNIT_TOL = 1e-6  # |mu| within this of 1 counts as on the unit circle
 
@@ -103,10 +104,10 @@ def floquet(multipliers: np.ndarray, autonomous: bool, tol: float = UNIT_TOL) ->
 
 
 def period_map(model: Model, y0: np.ndarray, t0: float, period: float, steps: int,
-               rhs: _core.FirstOrder | None = None) -> tuple[np.ndarray, np.ndarray]:
+               rhs: FirstOrder | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(P(y0), Phi) over ``steps`` RK4 steps of period / steps from t0."""
     rhs = model.first_order() if rhs is None else rhs
-    yT, Phi, done, ok = _core.Variational(rhs).monodromy(np.asarray(y0, float), t0,
+    yT, Phi, done, ok = Variational(rhs).monodromy(np.asarray(y0, float), t0,
                                                          period / steps, steps, BLOW_UP)
     if not ok:
         raise ComputationError(f"the motion blew up at t = {t0 + done * period / steps:.6g} "
@@ -188,7 +189,7 @@ def shoot(model: Model, y_guess: np.ndarray, t0: float = 0.0, periods: int = 1,
 def orbit_tip(model: Model, orbit: PeriodicOrbit) -> tuple[np.ndarray, np.ndarray]:
     """(t, tip (X, Y)) at every RK4 step over one period of the orbit (the full tip
     coordinates, not relative to the reference)."""
-    slots, fixed = _tip_slots(model)
+    slots, fixed = tip_slots(model)
     watch = np.array([s for s in slots if s >= 0], np.intp)
     t, W, _, _, _, ok = model.first_order().rk4(orbit.y0, orbit.t0, orbit.dt, orbit.steps + 1,
                                                 watch if watch.size else np.zeros(1, np.intp),

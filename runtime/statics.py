@@ -31,8 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _core
 from . import defaults as D
+from ._core import BandLU
 from .errors import ComputationError, param
 from .model import Model
 
@@ -104,8 +104,8 @@ class NewtonResult:
         return self.history[-1] / self.scale
 
 
-def factorise(K: np.ndarray) -> _core.BandLU:
-    """LU factors of a tangent stiffness (banded, partial pivoting: _core.BandLU); raises
+def factorise(K: np.ndarray) -> BandLU:
+    """LU factors of a tangent stiffness (banded, partial pivoting: BandLU); raises
     SingularTangent (an exact zero pivot, or a reciprocal condition number, estimated as
     LAPACK dgecon does, below RCOND_MIN).
 
@@ -114,7 +114,7 @@ def factorise(K: np.ndarray) -> _core.BandLU:
     """
     if not np.all(np.isfinite(K)):
         raise SingularTangent("the tangent stiffness K_u + K_T has non-finite entries")
-    lu = _core.BandLU(np.ascontiguousarray(K, dtype=float))
+    lu = BandLU(np.ascontiguousarray(K, dtype=float))
     if lu.zero_pivot:
         raise SingularTangent("the tangent stiffness K_u + K_T is singular (exactly zero "
                               f"pivot in column {lu.zero_pivot})")
@@ -125,7 +125,7 @@ def factorise(K: np.ndarray) -> _core.BandLU:
     return lu
 
 
-def lu_solve(lu: _core.BandLU, b: np.ndarray) -> np.ndarray:
+def lu_solve(lu: BandLU, b: np.ndarray) -> np.ndarray:
     """x with K x = b from ``factorise``'s factors."""
     return lu.solve(b)
 

@@ -23,7 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from . import atomic, pool as pools
+from . import atomic
+from . import pool as pools
+from .jsonable import hook
 
 __all__ = ["SweepResult", "run_sweep", "sweep_key"]
 
@@ -118,7 +120,7 @@ class SweepResult:
 
 def _info_array(info: dict) -> np.ndarray:
     """A point's info as a 0-d unicode array (npz without pickles)."""
-    return np.array(json.dumps(info, default=_jsonable, allow_nan=True))
+    return np.array(json.dumps(info, default=hook, allow_nan=True))
 
 
 def _info_dict(array: np.ndarray) -> dict:
@@ -133,18 +135,6 @@ def _concatenate(samples: Sequence[np.ndarray]) -> np.ndarray:
 # --------------------------------------------------------------------------- keys, manifest
 
 
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, (set, frozenset)):
-        return sorted(obj)
-    if isinstance(obj, os.PathLike):
-        return os.fspath(obj)
-    raise TypeError(f"cannot hash settings value of type {type(obj).__name__}")
-
-
 def sweep_key(parameter: str, settings: Mapping[str, Any] | None = None) -> str:
     """Key naming a sweep: the parameter name plus a hash of the scene/settings.
 
@@ -156,7 +146,7 @@ def sweep_key(parameter: str, settings: Mapping[str, Any] | None = None) -> str:
     Returns:
         "parameter:<16 hex digits>".
     """
-    text = json.dumps(settings or {}, sort_keys=True, default=_jsonable, allow_nan=True)
+    text = json.dumps(settings or {}, sort_keys=True, default=hook, allow_nan=True)
     return f"{parameter}:{hashlib.sha256(text.encode('utf-8')).hexdigest()[:16]}"
 
 

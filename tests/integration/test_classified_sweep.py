@@ -9,8 +9,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from ancfpipe import folder
 import ancfpipe
-from ancfpipe.analyses import _sweep_settings
+from ancfpipe.analyses.bifurcation import _sweep_settings
 from cases import l_geometry
 
 SCENE = """
@@ -121,7 +122,7 @@ def test_sweep_error_estimate_is_the_samples_temporal_error(tmp_path):
     to more than 1e-3 here: the estimate shows it)."""
     import dataclasses
 
-    from ancfpipe.sweep_point import PointSpec, sweep_point
+    from ancfpipe.analyses.sweep_point import PointSpec, sweep_point
 
     scene, res = _run(tmp_path, "[numerics]\nerror_estimate = true\n")
     err = res.summary["error"]
@@ -130,11 +131,11 @@ def test_sweep_error_estimate_is_the_samples_temporal_error(tmp_path):
     import ancfpipe.analyses as an
 
     model = scene.model()
-    q = an._equilibrium(scene, model, 5.0, None)[model.free]
+    q = an.common.equilibrium(scene, model, 5.0, None)[model.free]
     base = PointSpec(token="t", pipe=model.pipe, supports=tuple(model.supports),
                         params=model.params, flow=model.flow, base=model.base,
                         gauss_points=model.gauss_points, analysis=scene.analyses["bifurcation"],
-                        numerics=scene.numerics, perturb=an._sweep_perturbation(scene, model),
+                        numerics=scene.numerics, perturb=an.bifurcation._sweep_perturbation(scene, model),
                         q_eq=q)
     warm = None
     for v in (20.0, 45.0):  # the state the sweep hands to omega = 70

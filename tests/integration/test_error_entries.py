@@ -21,12 +21,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from ancfpipe import analyses as an
-from ancfpipe import dynamics, statics
+from ancfpipe import statics, timestep
 from ancfpipe.eigen import stability
 from ancfpipe.errors import InputError
-from ancfpipe.presentation import NOT_ESTIMATED
+from ancfpipe.analyses.presentation import NOT_ESTIMATED
 from ancfpipe.scene import parse_scene
 
 HONEST = 3.0
@@ -54,7 +53,7 @@ def _l_pipe(per: int, u: float = 0.0, numerics: dict | None = None, analysis: di
 
 def _run(data: dict, name: str, tmp_path: Path) -> dict:
     scene = parse_scene(data, "test.toml")
-    model = an.build_model(scene)
+    model = scene.model()
     an.preflight(scene, model)
     return an.ANALYSES[name](scene, model, scene.analyses[name], tmp_path, None, plot=False)[0]
 
@@ -96,13 +95,13 @@ def test_static_tip_error_is_honest_at_3_and_6_elements(tmp_path):
     """The tip at u = 3 and 8 against 48 elements (16 per segment; its own error is 1e-4 of
     the 6-element one, tests/unit/test_accuracy.py)."""
     ref_scene = parse_scene(_l_pipe(16, analysis={"static": {"u": [3.0, 8.0]}}), "ref.toml")
-    ref_model = an.build_model(ref_scene)
+    ref_model = ref_scene.model()
     ref = ref_model.tip(statics.continuation(ref_model, [3.0, 8.0]).q)
     for per in (1, 2):
         data = _l_pipe(per, numerics={"error_estimate": True},
                        analysis={"static": {"u": [8.0, 3.0]}})  # any order
         s = _run(data, "static", tmp_path)
-        model = an.build_model(parse_scene(data, "test.toml"))
+        model = (parse_scene(data, "test.toml")).model()
         tip = np.array(s["tip_displacement"]) + model.tip(model.q0)
         true = np.abs(tip - ref[::-1])
         est = np.array(s["error"]["tip_discretisation"])
@@ -115,8 +114,8 @@ def test_critical_velocity_and_frequency_errors_are_honest_at_3_and_6_elements(t
     """u_cr and omega_cr of the L-pipe against 48 elements: 3 elements 7.405 / 15.66,
     6 elements 7.539 / 12.07, 48 elements 7.278 / 11.65 (the scan converges non-monotonically
     in u_cr, still within the factor)."""
-    ref_model = an.build_model(parse_scene(_l_pipe(16, analysis={"stability": {"u_max": 8.0}}),
-                                           "ref.toml"))
+    ref_model = (parse_scene(_l_pipe(16, analysis={"stability": {"u_max": 8.0}}),
+                                           "ref.toml")).model()
     ref = stability(ref_model, 8.0, 6.5, 0.25, tol=1e-6)
     assert ref.u_cr == pytest.approx(7.278, abs=2e-3)
     for per in (1, 2):
@@ -157,12 +156,12 @@ def _response(per: int, numerics: dict, dt: float | None = None, forced: bool = 
 def _limit(data: dict, integrator: str = "rk4") -> tuple[float, float]:
     """(the RK4 stability limit, the step the scene's integrator chooses)."""
     scene = parse_scene(data, "t.toml")
-    model = an.build_model(scene)
+    model = scene.model()
     a = scene.analyses["response"]
-    q = an._equilibrium(scene, model, a.u, None)[model.free]
+    q = an.common.equilibrium(scene, model, a.u, None)[model.free]
     model.set(u=a.u)
     period = 2 * math.pi / scene.excitation.omega if scene.excitation else None
-    st = dynamics.choose_step(model, q, None, integrator=integrator, period=period)
+    st = timestep.choose_step(model, q, None, integrator=integrator, period=period)
     return st.dt_max, st.dt
 
 
@@ -236,7 +235,7 @@ def test_tip_extremes_are_interpolated_between_samples(tmp_path):
     """Recorded every 20th step (about 0.008 apart at omega 17.5): the reported extremes lie
     beyond the raw samples' and tip_sampling bounds the interpolant's error."""
     scene = parse_scene(_response(1, {}, every=20), "t.toml")
-    model = an.build_model(scene)
+    model = scene.model()
     s, arrays, _ = an.ANALYSES["response"](scene, model, scene.analyses["response"], tmp_path,
                                            None, plot=False)
     raw = arrays["tip_displacement"]
@@ -305,10 +304,10 @@ def test_runs_that_part_give_a_horizon_instead_of_pointwise_errors(tmp_path):
 
 def test_chaotic_motion_replaces_pointwise_errors_even_without_parting():
     fields = {"tip_x_range": 1e-3, "frequency": 2e-3, "strobe": 5e-2, "max": 5e-2}
-    out = an._pointwise(fields, True, None)
+    out = an.response_error._pointwise(fields, True, None)
     assert out["strobe"].startswith("meaningless") and out["max"] == 2e-3
     assert out["horizon"] is None and out["note"].startswith("chaotic")
-    assert an._pointwise(fields, False, None) == {**fields, "horizon": None}
+    assert an.response_error._pointwise(fields, False, None) == {**fields, "horizon": None}
 
 
 def test_hht_on_the_u8_transient_at_its_default_step(tmp_path):

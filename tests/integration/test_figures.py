@@ -12,10 +12,9 @@ import math
 
 import numpy as np
 import pytest
-from scipy.signal import find_peaks
-
-from ancfpipe import analyses, dynamics, scenes
+from ancfpipe import analyses, dynamics, scenes, timestep
 from ancfpipe.scene import load_scene
+from scipy.signal import find_peaks
 
 
 def test_fig8a_resonance_peaks(tmp_path):
@@ -24,15 +23,15 @@ def test_fig8a_resonance_peaks(tmp_path):
     damped 2nd mode (zeta = 0.44), whose broad peak lies 1 to 1.5 below 17.5 (as the linear
     frequency response shows, tests/integration/test_benchmarks.py)."""
     scene = load_scene(scenes.path("fig8a_u5_d0001"))
-    model = analyses.build_model(scene)
-    q = analyses._equilibrium(scene, model, 5.0, None)[model.free]
+    model = scene.model()
+    q = analyses.common.equilibrium(scene, model, 5.0, None)[model.free]
     y0 = np.r_[q, np.zeros(model.n_free)]
     omegas = np.arange(12.0, 86.0, 0.5)
     amp = []
     for om in omegas:
         model.set(u=5.0, omega=float(om))
         period = 2 * math.pi / om
-        step = dynamics.choose_step(model, q, period=period, integrator="hht")
+        step = timestep.choose_step(model, q, period=period, integrator="hht")
         n_tr = math.ceil(8.0 / period)
         r = dynamics.simulate(model, y0, (n_tr + 2) * period, step=step, integrator="hht",
                               record_from=n_tr * period)
@@ -53,8 +52,8 @@ def test_fig6_single_points_below_ucr_two_branches_above(tmp_path, u, branches):
     short = dataclasses.replace(sweep, start=u, stop=u, step=1.0, t_transient=45.0,
                                 t_record=10.0, samples=20)
     scene = dataclasses.replace(scene, analyses={"bifurcation": short})
-    model = analyses.build_model(scene)
-    summary, _, _ = analyses.bifurcation(scene, model, short, tmp_path)
+    model = scene.model()
+    summary, _, _ = analyses.bifurcation.run(scene, model, short, tmp_path)
     samples = np.array(summary["samples"][0])
     values = np.sort(samples)
     distinct = values[np.r_[True, np.diff(values) > 1e-2]]  # branches: gaps above 0.01

@@ -7,8 +7,7 @@ from dataclasses import replace
 
 import cases
 import numpy as np
-
-from ancfpipe import dynamics, statics
+from ancfpipe import dynamics, statics, timestep
 
 
 def _start(model, u):
@@ -41,7 +40,7 @@ def test_forced_response_matches_rk4():
     period = 2 * np.pi / 30.0
 
     def samples(name, steps_per_period=40):
-        step = dynamics.choose_step(m, y0[:m.n_free], period=period, integrator=name,
+        step = timestep.choose_step(m, y0[:m.n_free], period=period, integrator=name,
                                     steps_per_period=steps_per_period)
         step = replace(step, dt=period / 8 / np.ceil(period / 8 / step.dt - 1e-9))
         r = dynamics.simulate(m, y0, 40 * period, step=step, integrator=name,

@@ -25,7 +25,8 @@ import scipy.linalg as sla
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipeinc, ellipk, ellipkinc
 
-from ancfpipe import analyses, dynamics, eigen, scenes, statics, sweep_point
+from ancfpipe import analyses, dynamics, eigen, scenes, statics
+from ancfpipe.analyses import sweep_point
 from ancfpipe.geometry import paper_l_pipe, straight_pipe
 from ancfpipe.model import Model, Parameters
 from ancfpipe.scene import BifurcationAnalysis, Numerics, load_scene
@@ -81,7 +82,7 @@ def swept(integrator: str, omega: float, d0: float):
     params = replace(model.params, u=SWEEP_U, d0=d0, omega=omega)
     spec = sweep_point.PointSpec(f"physical-values-{integrator}-{d0}", model.pipe,
                               tuple(model.supports), params, True, True, model.gauss_points, a,
-                              Numerics(integrator=integrator), analyses.SWEEP_PERTURBATION, q)
+                              Numerics(integrator=integrator), analyses.bifurcation.SWEEP_PERTURBATION, q)
     samples, state = sweep_point.sweep_point(spec, omega, None)
     n = model.n_free
     tip = np.array(tip_slots(model))
@@ -335,7 +336,7 @@ def default_models() -> dict[str, Model]:
     scene's without [numerics] (scene.Numerics()) and with [numerics] but no gauss_points."""
     out = {"Model": l_pipe()}
     for name in ("l_pipe", "fig8a_u5_d0001"):
-        model = analyses.build_model(load_scene(scenes.path(name)))
+        model = load_scene(scenes.path(name)).model()
         model.set(u=0.0)
         out[name] = model
     return out

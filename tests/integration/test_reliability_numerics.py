@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ancfpipe import analyses, budget, cli, dynamics, eigen, scenes, statics
+from ancfpipe import analyses, budget, cli, dynamics, eigen, scene_types, scenes, statics
 from ancfpipe.errors import ComputationError
 from ancfpipe.scene import load_scene
 
@@ -91,7 +91,7 @@ def test_undeformed_state_converges_where_an_absolute_tolerance_failed(tmp_path,
             "Pi0 = 1e8": lambda: variant(tmp_path, ("Pi0 = 1e4\n", "Pi0 = 1e8\n")),
             "bend radius 0.02": lambda: tight_bend(tmp_path)}[case]()
     scene = load_scene(path)
-    model = analyses.build_model(scene)
+    model = scene.model()
     path = statics.continuation(model, [0.0], tol=scene.numerics.newton_tol)
     assert scene.numerics.newton_tol == 1e-10
     np.testing.assert_allclose(path.q[0], model.q0, rtol=0, atol=1e-12)
@@ -105,7 +105,7 @@ def test_undeformed_stiff_pipe_is_not_accepted_as_converged_at_small_flow(tmp_pa
     the equilibrium (the tip moves by about 2e-3); the step test rejects it and Newton finds
     the deflected state, whose residual is then at round-off."""
     scene = load_scene(variant(tmp_path, ("Pi0 = 1e4\n", "Pi0 = 1e8\n")))
-    model = analyses.build_model(scene)
+    model = scene.model()
     model.set(u=0.25)
     K, s = statics.tangent_and_scale(model, model.q0[model.free])
     start = np.abs(model.static_residual(model.q0[model.free])).max() / s
@@ -121,7 +121,7 @@ def test_12_element_results_unchanged():
     tol; scanned from 6.5 as in test_runtime's mesh study) and every equilibrium of the static
     path at round-off in absolute terms too."""
     scene = load_scene(scenes.path("l_pipe"))
-    model = analyses.build_model(scene)
+    model = scene.model()
     a = scene.analyses["stability"]
     st = eigen.stability(model, 8.0, 6.5, a.u_step, a.tol, newton_tol=scene.numerics.newton_tol)
     assert st.kind == "flutter" and st.mode == 2
@@ -135,12 +135,12 @@ def test_96_element_ucr_within_2e3_of_48_elements(tmp_path):
     u_cr and unstable 2e-3 above it, so |u_cr(96) - u_cr(48)| < 2e-3 (measured: 7.27805 and
     7.27786)."""
     s48 = load_scene(mesh(tmp_path, 16))
-    m48 = analyses.build_model(s48)
+    m48 = s48.model()
     u48 = eigen.stability(m48, 7.5, u_min=7.25, u_step=0.25, tol=2e-4,
                           newton_tol=s48.numerics.newton_tol).u_cr
     assert u48 == pytest.approx(7.2781, abs=1e-3)  # within tol = 2e-4 of the bisection
     s96 = load_scene(mesh(tmp_path, 32))
-    m96 = analyses.build_model(s96)
+    m96 = s96.model()
     below, above = u48 - 2e-3, u48 + 2e-3
     path = statics.continuation(m96, [below, above], tol=s96.numerics.newton_tol)
     growth = []
@@ -156,8 +156,8 @@ def test_summaries_report_the_achieved_residual(tmp_path):
     tolerance; the relative value meets the tolerance, and the absolute one is the residual
     of the reported equilibria recomputed independently."""
     scene = load_scene(variant(tmp_path, ("u_max = 12.0", "u_max = 8.0\nu_step = 0.5")))
-    model = analyses.build_model(scene)
-    summary, arrays, _ = analyses.static(scene, model, scene.analyses["static"], tmp_path)
+    model = scene.model()
+    summary, arrays, _ = analyses.static.run(scene, model, scene.analyses["static"], tmp_path)
     assert summary["newton_tol"] == 1e-10
     assert 0 < summary["newton_residual_relative"] <= 1e-10
     recomputed = []
@@ -165,7 +165,7 @@ def test_summaries_report_the_achieved_residual(tmp_path):
         model.set(u=float(u))
         recomputed.append(np.abs(model.static_residual(q[model.free])).max())
     assert summary["newton_residual"] == pytest.approx(max(recomputed), rel=1e-12)
-    st, _, _ = analyses.stability(scene, model, scene.analyses["stability"], tmp_path)
+    st, _, _ = analyses.stability.run(scene, model, scene.analyses["stability"], tmp_path)
     assert 0 < st["newton_residual_relative"] <= 1e-10 and st["newton_residual"] > 0
     assert st["u_cr"] == pytest.approx(7.2919, abs=1e-4)
 
@@ -200,7 +200,7 @@ def test_singular_tangent_is_one_computation_error_without_warnings(tmp_path, po
     scene = load_scene(variant(tmp_path, ("[analysis.static]", "[analysis.static]")))
     scene = dataclasses.replace(
         scene, numerics=dataclasses.replace(scene.numerics, gauss_points=points))
-    model = analyses.build_model(scene)
+    model = scene.model()
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # any warning fails the test
         with pytest.raises(ComputationError) as err:
@@ -210,7 +210,7 @@ def test_singular_tangent_is_one_computation_error_without_warnings(tmp_path, po
     if points == 1:
         assert "singular" in text or "not positive definite" in text
     assert "use gauss_points = 5" in text and "u_step" not in text  # neutral in the library
-    assert "use numerics.gauss_points = 5" in str(err.value.naming(analyses.SCENE_KEYS))
+    assert "use numerics.gauss_points = 5" in str(err.value.naming(analyses.keys.SCENE_KEYS))
 
 
 def test_step_collapse_names_the_fold_not_u_step():
@@ -316,7 +316,7 @@ def test_memory_error_becomes_a_computation_error(tmp_path, monkeypatch, capsys)
     def no_memory(*args, **kwargs):
         raise MemoryError("Unable to allocate 1.07 GiB for an array with shape (12004, 12004)")
 
-    monkeypatch.setattr(analyses, "Model", no_memory)
+    monkeypatch.setattr(scene_types, "Model", no_memory)
     path = variant(tmp_path)
     code = cli.main(["run", os.fspath(path), "-o", os.fspath(tmp_path / "out"), "-q"])
     err = capsys.readouterr().err

@@ -205,7 +205,7 @@ def test_unresolved_without_exponent_names_the_key():
     class R:
         y, t_final = np.zeros(2 * m.n_free), 20.0
 
-    c = analyses._classification(m, a, t, x, R)
+    c = analyses.response._classification(m, a, t, x, R)
     assert c["class"] == "unresolved" and "analysis.response.lyapunov = true" in c["reason"]
 
 

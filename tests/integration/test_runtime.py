@@ -8,8 +8,7 @@ from functools import lru_cache
 import cases
 import numpy as np
 import pytest
-
-from ancfpipe import dynamics, eigen, statics
+from ancfpipe import dynamics, eigen, statics, timestep
 from ancfpipe.errors import ComputationError, InputError
 from ancfpipe.geometry import paper_l_pipe
 from ancfpipe.model import Model, Parameters
@@ -123,20 +122,20 @@ def test_rk4_step_limit_and_refusal():
     m = cases.l_cantilever(0.5)
     m.set(u=5.0)
     q = m.q0[m.free]
-    s = dynamics.choose_step(m, q)
+    s = timestep.choose_step(m, q)
     assert s.dt_max == pytest.approx(2.83 / s.rho, rel=0.02)  # docs/model.md row 11
     assert 2.3e-4 < s.dt_max < 2.7e-4 and "stiff" in s.note
     with pytest.raises(InputError, match="above the RK4 stability limit"):
-        dynamics.choose_step(m, q, dt=1.05 * s.dt_max)
-    assert dynamics.choose_step(m, q, dt=0.9 * s.dt_max).dt == 0.9 * s.dt_max
+        timestep.choose_step(m, q, dt=1.05 * s.dt_max)
+    assert timestep.choose_step(m, q, dt=0.9 * s.dt_max).dt == 0.9 * s.dt_max
 
 
 def test_blow_up_is_reported():
     m = cases.l_cantilever(0.5)
     m.set(u=5.0)
     q = m.q0[m.free]
-    s = dynamics.choose_step(m, q)
-    bad = dynamics.StepChoice(1.5 * s.dt_max, s.dt_max, s.rho, s.stiffness, "forced")
+    s = timestep.choose_step(m, q)
+    bad = timestep.StepChoice(1.5 * s.dt_max, s.dt_max, s.rho, s.stiffness, "forced")
     with pytest.raises(ComputationError, match="blew up"):
         dynamics.simulate(m, np.r_[q, np.zeros(m.n_free)], 5.0, step=bad)
 
@@ -145,7 +144,7 @@ def test_forced_step_divides_the_period():
     m = cases.l_cantilever(0.5, d0=1e-3, omega=17.5)
     m.set(u=5.0)
     period = 2 * np.pi / 17.5
-    s = dynamics.choose_step(m, m.q0[m.free], period=period)
+    s = timestep.choose_step(m, m.q0[m.free], period=period)
     assert abs(period / s.dt - round(period / s.dt)) < 1e-9 and s.dt <= s.dt_max
 
 

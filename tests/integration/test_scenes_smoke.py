@@ -8,6 +8,7 @@ import json
 import numpy as np
 import pytest
 
+from ancfpipe import reduced
 from ancfpipe import cli, scenes
 from ancfpipe.scene import load_scene
 
@@ -25,14 +26,14 @@ def test_there_is_a_scene_per_figure():
 
 def test_reduce_keeps_the_mesh_and_cuts_the_cost():
     scene = load_scene(scenes.path("fig8a_u5_d0001"))
-    small = cli.reduce(scene)
+    small = reduced.reduce(scene)
     a, b = scene.analyses["bifurcation"], small.analyses["bifurcation"]
     assert b.values().tolist() == [a.start, 0.5 * (a.start + a.stop), a.stop]
-    assert b.samples <= cli.REDUCED_SAMPLES and b.t_transient <= cli.REDUCED_TRANSIENT
+    assert b.samples <= reduced.REDUCED_SAMPLES and b.t_transient <= reduced.REDUCED_TRANSIENT
     assert small.pipe_given is scene.pipe_given and small.supports == scene.supports
-    resp = cli.reduce(load_scene(scenes.path("l_pipe"))).analyses["response"]
-    assert resp.t_end == cli.REDUCED_T_END
-    assert resp.record_from == pytest.approx(40.0 / 60.0 * cli.REDUCED_T_END)
+    resp = reduced.reduce(load_scene(scenes.path("l_pipe"))).analyses["response"]
+    assert resp.t_end == reduced.REDUCED_T_END
+    assert resp.record_from == pytest.approx(40.0 / 60.0 * reduced.REDUCED_T_END)
 
 
 @pytest.mark.parametrize("name", NAMES)

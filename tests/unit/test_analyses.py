@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from ancfpipe import spectra
 from ancfpipe import analyses
 from ancfpipe.scene import parse_scene
 
@@ -30,18 +31,18 @@ def scene(analysis: dict, u: float = 0.0, excitation: dict | None = None):
 
 
 def test_flow_kernels_only_when_needed():
-    assert not analyses.build_model(scene({"modes": {"u": 0.0}})).flow
-    assert analyses.build_model(scene({"modes": {"u": 2.0}})).flow
-    assert analyses.build_model(scene({"stability": {"u_max": 1.0}})).flow
+    assert not (scene({"modes": {"u": 0.0}})).model().flow
+    assert (scene({"modes": {"u": 2.0}})).model().flow
+    assert (scene({"stability": {"u_max": 1.0}})).model().flow
     forced = scene({"static": {"u": 0.0}}, excitation={"d0": 0.01, "omega": 5.0})
-    model = analyses.build_model(forced)
+    model = forced.model()
     assert model.base and not model.flow and model.params.d0 == 0.01
 
 
 def test_equilibria_follow_the_requested_order_and_depend_on_u_squared():
-    model = analyses.build_model(scene({"stability": {"u_max": 1.0}}))
-    q = analyses.equilibria(model, [3.0, -3.0, 1.0])
-    ref = analyses.equilibria(model, [1.0, 3.0])
+    model = (scene({"stability": {"u_max": 1.0}})).model()
+    q = analyses.common.equilibria(model, [3.0, -3.0, 1.0])
+    ref = analyses.common.equilibria(model, [1.0, 3.0])
     np.testing.assert_array_equal(q[0], q[1])  # K_u is quadratic in u
     np.testing.assert_allclose(q[[2, 0]], ref, rtol=0, atol=1e-12)
     assert model.params.u == 3.0  # left at the last entry
@@ -50,26 +51,26 @@ def test_equilibria_follow_the_requested_order_and_depend_on_u_squared():
 def test_extrema_keep_the_last_maxima_and_minima():
     t = np.linspace(0.0, 10.0, 10001)
     x = 0.5 + 0.1 * np.sin(2 * np.pi * t)
-    peaks = analyses.extrema(x, 6)
+    peaks = spectra.extrema(x, 6)
     assert peaks.size == 6
     np.testing.assert_allclose(np.sort(peaks)[[0, -1]], [0.4, 0.6], atol=1e-6)
     assert np.all(np.abs(np.diff(np.sign(peaks - 0.5))) == 2)  # alternating max / min
     still = 0.5 + 1e-8 * np.sin(2 * np.pi * t)
-    assert analyses.extrema(still, 6).tolist() == [still[-1]]  # static: one sample
+    assert spectra.extrema(still, 6).tolist() == [still[-1]]  # static: one sample
 
 
 def test_sweep_perturbation_defaults_to_the_papers():
     model_scene = scene({"bifurcation": {"parameter": "u", "start": 1.0, "stop": 2.0,
                                          "step": 1.0}})
-    model = analyses.build_model(model_scene)
-    assert analyses._sweep_perturbation(model_scene, model) == analyses.SWEEP_PERTURBATION
+    model = model_scene.model()
+    assert analyses.bifurcation._sweep_perturbation(model_scene, model) == analyses.bifurcation.SWEEP_PERTURBATION
     given = scene({"response": {"t_end": 1.0, "perturb_tip": [0.002, 0.0]}}, u=1.0)
-    assert analyses._sweep_perturbation(given, analyses.build_model(given)) == (0.002, 0.0)
+    assert analyses.bifurcation._sweep_perturbation(given, given.model()) == (0.002, 0.0)
 
 
 @pytest.mark.parametrize("value, factor", [(0.5, 1.0), (3.0, 2.0), (17.0, 10.0), (99.0, 50.0)])
 def test_magnification_is_a_round_number(value, factor):
-    assert analyses._nice_factor(value) == factor
+    assert analyses.presentation._nice_factor(value) == factor
 
 
 def test_response_uses_the_scenes_integrator_and_samples_once_per_period(tmp_path):
@@ -82,8 +83,8 @@ def test_response_uses_the_scenes_integrator_and_samples_once_per_period(tmp_pat
     for name in ("rk4", "hht"):
         data["numerics"] = {"integrator": name}
         sc = parse_scene(data)
-        model = analyses.build_model(sc)
-        summary, arrays, _ = analyses.response(sc, model, sc.analyses["response"], tmp_path)
+        model = sc.model()
+        summary, arrays, _ = analyses.response.run(sc, model, sc.analyses["response"], tmp_path)
         period = 2 * np.pi / 10.0
         x = arrays["tip_displacement"][:, 0]
         times = arrays["t"][np.isin(x, arrays["poincare"][:, 0])]

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""The library API: the README's five-line example, Scene.load/model/run with typed results,
+"""The library API: the README's five-line example, Case.load/model/run with typed results,
 u passed explicitly (the model is left as it was) and a model without flow kernels that
 accepts u later."""
 
@@ -13,8 +13,8 @@ import numpy as np
 from ancfpipe import eigen, statics
 from ancfpipe.geometry import paper_l_pipe
 from ancfpipe.model import Model, Parameters
-from ancfpipe.results import ModesResult, StaticResult
-from ancfpipe.scene import Scene, parse_scene
+from ancfpipe.results import Case, ModesResult, StaticResult, run
+from ancfpipe.scene import parse_scene
 from ancfpipe.supports import Support
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -62,11 +62,11 @@ SMALL = {
 
 
 def test_scene_run_returns_typed_results_equal_to_the_folder_run(tmp_path):
-    """scene.run() (nothing written) and scene.run(outdir) give the same typed results; the
+    """run(scene) (nothing written) and Case.run(outdir) give the same typed results; the
     files are those of the folder's summary.json; full and free coordinates convert."""
     scene = parse_scene(SMALL)
-    mem = scene.run()
-    disk = scene.run(tmp_path / "out")
+    mem = run(scene)
+    disk = Case.of(scene).run(tmp_path / "out")
     assert isinstance(mem.static, StaticResult) and isinstance(mem["modes"], ModesResult)
     assert mem.modes.files == () and disk.modes.files == (tmp_path / "out" / "modes.png",)
     assert (tmp_path / "out" / "summary.json").is_file() and disk.summary["files"]
@@ -81,7 +81,9 @@ def test_scene_run_returns_typed_results_equal_to_the_folder_run(tmp_path):
     q = mem.static.q[1]
     assert mem.static.free(q).size == q.size - 4
     np.testing.assert_array_equal(mem.static.full(mem.static.free(q)), q)
-    assert Scene.load is not None and ancfpipe.load(ROOT / "runtime/scenes/l_pipe.toml").title
+    case = ancfpipe.load(ROOT / "runtime/scenes/l_pipe.toml")
+    assert isinstance(case, Case) and case.title == Case.load(ROOT / "runtime/scenes/l_pipe.toml").title
+    assert case.title.startswith("Paper L-pipe")
 
 
 def test_model_without_flow_accepts_u_later_and_at_restores():

@@ -58,7 +58,7 @@ def test_singular_tangents_are_refused():
 
 
 def test_band_cholesky_equals_lapack_on_the_mass_matrix():
-    model = analyses.build_model(load_scene(SCENES / "l_pipe.toml"))
+    model = (load_scene(SCENES / "l_pipe.toml")).model()
     f = model.free
     M = model.linearised(model.q0[f])[0]
     ub = to_band(M, band_width(model.pipe, f), upper=True)

@@ -12,8 +12,8 @@ from types import MappingProxyType
 
 import numpy as np
 import pytest
-
-from ancfpipe import analyses, budget, dynamics, eigen, scenes, statics
+from ancfpipe import dynamics
+from ancfpipe import analyses, budget, eigen, record, scenes, statics, timestep
 from ancfpipe.errors import InputError
 from ancfpipe.scene import load_scene
 
@@ -38,12 +38,12 @@ def with_analysis(scene, name, **changes):
 
 @pytest.mark.parametrize("per", [4, 16])
 def test_rk4_step_rule_matches_the_runtime(tmp_path, per):
-    """docs/model.md row 11's |lambda|max rule gives the step dynamics.choose_step takes
+    """docs/model.md row 11's |lambda|max rule gives the step timestep.choose_step takes
     (0.8 of the limit) within 3 %, at 12 and 48 elements."""
     scene = l_pipe(tmp_path, per)
-    model = analyses.build_model(scene)
+    model = scene.model()
     model.set(u=8.0)
-    actual = dynamics.choose_step(model, model.q0[model.free]).dt
+    actual = timestep.choose_step(model, model.q0[model.free]).dt
     assert budget._mesh(scene).rk4_dt() == pytest.approx(actual, rel=0.03)
 
 
@@ -52,21 +52,21 @@ def test_recorded_output_matches_the_arrays(tmp_path):
     scene = with_analysis(load_scene(scenes.path("l_pipe")), "response", t_end=0.5,
                           record_from=0.1)
     cost = {c.name: c for c in budget.estimate(scene).costs}["response"]
-    model = analyses.build_model(scene)
-    _, arrays, _ = analyses.response(scene, model, scene.analyses["response"], tmp_path)
+    model = scene.model()
+    _, arrays, _ = analyses.response.run(scene, model, scene.analyses["response"], tmp_path)
     stored = sum(np.asarray(v).nbytes for v in arrays.values())
     assert 0.5 * stored < cost.output < 2.0 * stored
 
 
 def test_record_bytes_match_the_core_buffers():
-    """dynamics.record_bytes counts _core's buffers (times + watched every `every` steps,
+    """record.record_bytes counts _core's buffers (times + watched every `every` steps,
     snapshots) and their copies: 8 (rows (1 + watched + 4) + snaps (2 n_free + n))."""
     from ancfpipe.geometry import paper_l_pipe
     from ancfpipe.model import Model, Parameters
     from ancfpipe.supports import Support
 
     model = Model(paper_l_pipe(4), (Support(0, "clamped"),), Parameters(beta=0.5, Pi0=1e4))
-    got = dynamics.record_bytes(model, nsteps=1000, start=100, every=10, snap_every=300,
+    got = record.record_bytes(model, nsteps=1000, start=100, every=10, snap_every=300,
                                 watched=4)
     rows, snaps = 900 // 10 + 1, 900 // 300 + 1
     assert got == 8 * (rows * 9 + snaps * (2 * model.n_free + model.pipe.n_coords))
@@ -76,7 +76,7 @@ def test_dense_matrix_counts_bound_the_measured_peaks(tmp_path):
     """Peak traced memory of a Newton solve and of an eigen-solution, in dense n x n float
     matrices, stays within the counts the estimate uses (48 elements)."""
     scene = l_pipe(tmp_path, 16)
-    model = analyses.build_model(scene)
+    model = scene.model()
     model.set(u=5.0)
     q = model.q0[model.free]
     dense = 8.0 * model.pipe.n_coords ** 2
@@ -179,10 +179,10 @@ def test_tolerance_runs_and_error_estimates_are_costed(tmp_path):
                                             tolerance=1e-3))
     scene = with_analysis(scene, "response", t_end=50.0, record_from=30.0)
     cost = {c.name: c for c in budget.estimate(scene).costs}["response"]
-    model = analyses.build_model(scene)
-    q = analyses._equilibrium(scene, model, 8.0, None)[model.free]
+    model = scene.model()
+    q = analyses.common.equilibrium(scene, model, 8.0, None)[model.free]
     model.set(u=8.0)
-    y0 = analyses.start_state(model, q, (0.0, 1e-3))
+    y0 = dynamics.start_state(model, q, (0.0, 1e-3))
     t0 = time.process_time()
     integrators.integrate(model, y0, 50.0, tolerance=1e-3, record_from=30.0)
     measured = time.process_time() - t0

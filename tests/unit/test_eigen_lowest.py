@@ -22,7 +22,7 @@ AGREE = 1e-9
 
 def _model(name: str):
     scene = load_scene(SCENES / name)
-    return scene, an.build_model(scene)
+    return scene, scene.model()
 
 
 def _compare(model, q_free, count: int) -> None:
@@ -42,7 +42,7 @@ def _compare(model, q_free, count: int) -> None:
 @pytest.mark.parametrize("u", [0.0, 3.0, 7.2919, 8.0, 12.0])
 def test_lowest_equals_dense_l_pipe(u):
     scene, model = _model("l_pipe.toml")
-    q = an._equilibrium(scene, model, u, None)
+    q = an.common.equilibrium(scene, model, u, None)
     model.set(u=u)
     _compare(model, q[model.free], 6)
 
@@ -50,7 +50,7 @@ def test_lowest_equals_dense_l_pipe(u):
 @pytest.mark.parametrize("u", [0.0, 2.0, 5.5914, 6.5])  # u_cr = 5.5914 (benchmarks.toml)
 def test_lowest_equals_dense_straight_cantilever(u):
     scene, model = _model("fig7a_straight_u3p6.toml")
-    q = an._equilibrium(scene, model, u, None)
+    q = an.common.equilibrium(scene, model, u, None)
     model.set(u=u)
     _compare(model, q[model.free], 4)
 

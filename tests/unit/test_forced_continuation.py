@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""Continuation of forced periodic responses in omega (continuation.continue_map,
+"""Continuation of forced periodic responses in omega (map_continuation.continue_map,
 continuation.forced_branch): a Duffing oscillator written here independently (its folds
 against harmonic balance) and the weakly forced coarse L-pipe (against its linear frequency
 response)."""
@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 from scipy.optimize import fsolve
 
-from ancfpipe.continuation import continue_map, forced_branch
+from ancfpipe.continuation import forced_branch
+from ancfpipe.map_continuation import continue_map
 from ancfpipe.geometry import paper_l_pipe
 from ancfpipe.model import Model, Parameters
 from ancfpipe.statics import continuation as static_path

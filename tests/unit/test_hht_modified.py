@@ -8,9 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
+from ancfpipe import _core, dynamics, record, steady, timestep
 from ancfpipe import analyses as an
-from ancfpipe import _core, dynamics, steady
 from ancfpipe.defaults import HHT_ALPHA
 from ancfpipe.scene import load_scene
 
@@ -21,10 +20,10 @@ SCENES = Path(__file__).resolve().parents[2] / "runtime" / "scenes"
 def forced():
     """The Fig. 8(a) model (u = 5, d0 = 0.001) at omega = 17.5, its equilibrium and start."""
     scene = load_scene(SCENES / "fig8a_u5_d0001.toml")
-    model = an.build_model(scene)
-    q = an._equilibrium(scene, model, 5.0, None)[model.free]
+    model = scene.model()
+    q = an.common.equilibrium(scene, model, 5.0, None)[model.free]
     model.set(u=5.0, omega=17.5)
-    return scene, model, q, steady.start_state(model, q, (0.0, 1e-3))
+    return scene, model, q, dynamics.start_state(model, q, (0.0, 1e-3))
 
 
 @pytest.mark.parametrize("nsteps, rec, every", [(600, 0, 1), (601, 100, 50), (650, 50, 50),
@@ -35,7 +34,7 @@ def test_records_are_full_newton_hht_records(forced, nsteps, rec, every):
     fo = model.first_order()
     watch = np.array([0, 1, model.n_free], dtype=np.intp)
     tw, W, _, y, done, ok, its = fo.hht(y0, 0.0, h, nsteps, watch, every, 0, rec,
-                                        dynamics.BLOW_UP, HHT_ALPHA)
+                                        record.BLOW_UP, HHT_ALPHA)
     t2, W2, S2, y2, done2, ok2, its2 = dynamics._hht_modified(fo, y0, 0.0, h, nsteps, watch,
                                                               every, rec, HHT_ALPHA)
     assert ok and ok2 and done == done2 == nsteps and S2.shape[0] == 0
@@ -56,13 +55,13 @@ def test_stroboscopic_samples_unchanged(forced):
     """A short stroboscopic run (2 transient periods, 10 samples) against FirstOrder.hht."""
     scene, model, q, y0 = forced
     new, _ = steady.stroboscopic(scene.numerics, model, y0, q, 2.0, 10, 1, 0)
-    step = dynamics.step_for(scene.numerics, model, q, None, 2 * math.pi / 17.5)
+    step = timestep.step_for(scene.numerics, model, q, None, 2 * math.pi / 17.5)
     per = int(round(2 * math.pi / 17.5 / step.dt))
     skip = math.ceil(2.0 / (2 * math.pi / 17.5) - 1e-9) * per
-    slots, _ = dynamics._tip_slots(model)
+    slots, _ = record.tip_slots(model)
     tw, W, *_ = model.first_order().hht(y0, 0.0, step.dt, skip + 10 * per,
                                         np.array([slots[0]], dtype=np.intp), per, 0, skip,
-                                        dynamics.BLOW_UP, HHT_ALPHA)
+                                        record.BLOW_UP, HHT_ALPHA)
     old = W[:10, 0] - steady.tip_reference(model)[0]
     assert new.shape == old.shape == (10,)
     np.testing.assert_allclose(new, old, rtol=0, atol=1e-9)
@@ -77,11 +76,11 @@ def test_a_stalled_first_step_is_retried_from_constant_displacement():
     the Newton tolerance (before the retries this case fell back on FirstOrder.hht, which
     _hht_modified still does should every retry fail)."""
     scene = load_scene(SCENES / "fig7a_straight_u3p6.toml")
-    model = an.build_model(scene)
-    q = an._equilibrium(scene, model, 3.6, None)[model.free]
+    model = scene.model()
+    q = an.common.equilibrium(scene, model, 3.6, None)[model.free]
     model.set(u=3.6, omega=50.25)
-    y0 = steady.start_state(model, q, (0.0, 1e-3))
-    h = dynamics.step_for(scene.numerics, model, q, None, 2 * math.pi / 50.25).dt
+    y0 = dynamics.start_state(model, q, (0.0, 1e-3))
+    h = timestep.step_for(scene.numerics, model, q, None, 2 * math.pi / 50.25).dt
     fo = model.first_order()
     watch = np.array([0], dtype=np.intp)
     a = -HHT_ALPHA
@@ -89,7 +88,7 @@ def test_a_stalled_first_step_is_retried_from_constant_displacement():
                             watch, 0.0, h, atol=0.0, modified=True, newton_tol=1e-10)
     assert direct["status"] == 0 and direct["steps"] == 200 and direct["retries"] >= 1
     got = dynamics._hht_modified(fo, y0, 0.0, h, 200, watch, 1, 0, HHT_ALPHA)
-    ref = fo.hht(y0, 0.0, h, 200, watch, 1, 0, 0, dynamics.BLOW_UP, HHT_ALPHA)
+    ref = fo.hht(y0, 0.0, h, 200, watch, 1, 0, 0, record.BLOW_UP, HHT_ALPHA)
     assert got[5] and got[4] == 200
     np.testing.assert_array_equal(got[1], direct["watched"][:200])
     np.testing.assert_allclose(got[1], ref[1], rtol=0, atol=1e-8)

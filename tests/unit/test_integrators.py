@@ -7,8 +7,7 @@ import math
 
 import numpy as np
 import pytest
-
-from ancfpipe import _core, dynamics, integrators, statics
+from ancfpipe import _core, dynamics, integrators, record, statics, timestep
 from ancfpipe.errors import InputError
 from ancfpipe.geometry import paper_l_pipe
 from ancfpipe.model import Model, Parameters
@@ -37,7 +36,7 @@ def test_hht_case_equals_first_order_hht(limit_cycle):
     """alpha_m = 0, alpha_f = -alpha with full Newton is FirstOrder.hht step for step."""
     m, y0 = limit_cycle
     fo = m.first_order()
-    watch = np.array(dynamics._tip_slots(m)[0], np.intp)
+    watch = np.array(record.tip_slots(m)[0], np.intp)
     h, n = 2e-3, 500
     _t, W, _S, y, _d, ok, _its = fo.hht(y0, 0.0, h, n, watch, 1, 0, 0, 1e6, -0.05)
     am, af, g, b = integrators.hht_parameters(-0.05)
@@ -217,7 +216,7 @@ def test_a_stopped_run_ends_within_a_step(limit_cycle):
     fo = m.first_order()
     fo.stop = True
     am, af, g, b = integrators.coefficients("genalpha", 0.9)
-    watch = np.array(dynamics._tip_slots(m)[0], np.intp)
+    watch = np.array(record.tip_slots(m)[0], np.intp)
     r = _core.genalpha(fo, y0, 0.0, 1.0, 1e-3, am, af, g, b, watch, 0.0, 0.01, atol=1e-4)
     assert r["status"] == 5 and r["steps"] == 0
 
@@ -231,9 +230,9 @@ def test_fixed_steps_start_from_a_n_and_96_elements_step():
     m.set(u=8.0)
     y0 = _start(m, 8.0)
     fo = m.first_order()
-    step = dynamics.choose_step(m, y0[:m.n_free], integrator="genalpha")
+    step = timestep.choose_step(m, y0[:m.n_free], integrator="genalpha")
     coef = integrators.coefficients("genalpha", 0.9)
-    watch = np.array(dynamics._tip_slots(m)[0], np.intp)
+    watch = np.array(record.tip_slots(m)[0], np.intp)
     runs = [_core.genalpha(fo, y0, 0.0, 200 * step.dt, step.dt, *coef, watch, 0.0, step.dt,
                            extrapolate=flag) for flag in (True, False)]
     assert [r["status"] for r in runs] == [0, 0] and runs[0]["steps"] == 200
@@ -250,8 +249,8 @@ def test_newton_retries_from_constant_displacement_after_a_release():
     m.set(u=8.0)
     y0 = _start(m, 8.0)
     assert np.abs(m.first_order()(0.0, y0)[m.n_free:]).max() > 1e4
-    step = dynamics.choose_step(m, y0[:m.n_free], integrator="hht")
-    watch = np.array(dynamics._tip_slots(m)[0], np.intp)
+    step = timestep.choose_step(m, y0[:m.n_free], integrator="hht")
+    watch = np.array(record.tip_slots(m)[0], np.intp)
     n = 20
     _t, W, _S, y, done, ok, _its = m.first_order().hht(y0, 0.0, step.dt, n, watch, 1, 0, 0,
                                                         1e6, -0.05)

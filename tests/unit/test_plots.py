@@ -6,6 +6,8 @@ from pathlib import Path
 import matplotlib.image as mpimg
 import numpy as np
 import pytest
+from ancfpipe import folder
+from ancfpipe import spectra
 from ancfpipe import plots
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -120,22 +122,22 @@ def test_dominant_frequency_accuracy():
     t = np.arange(0.0, 200.0 + 1e-9, 0.01)
     omega = 7.3
     x = 0.4 + np.sin(omega * t + 0.3)
-    assert plots.dominant_frequency(t, x) == pytest.approx(omega, rel=5e-3)
+    assert spectra.dominant_frequency(t, x) == pytest.approx(omega, rel=5e-3)
     y = np.sin(2.1 * t) + 0.3 * np.sin(9.0 * t)
-    assert plots.dominant_frequency(t, y) == pytest.approx(2.1, rel=5e-3)
+    assert spectra.dominant_frequency(t, y) == pytest.approx(2.1, rel=5e-3)
 
 
 def test_dominant_frequency_rejects_nonuniform_time():
     t = np.sort(np.random.default_rng(1).uniform(0.0, 10.0, 500))
     with pytest.raises(ValueError):
-        plots.dominant_frequency(t, np.sin(t))
+        spectra.dominant_frequency(t, np.sin(t))
     with pytest.raises(ValueError):
-        plots.dominant_frequency(np.linspace(0, 1, 10), np.zeros(9))
+        spectra.dominant_frequency(np.linspace(0, 1, 10), np.zeros(9))
 
 
 def test_dominant_frequency_constant_is_nan():
     t = np.linspace(0.0, 1.0, 64)
-    assert np.isnan(plots.dominant_frequency(t, np.ones(64)))
+    assert np.isnan(spectra.dominant_frequency(t, np.ones(64)))
 
 
 def test_gallery_index(tmp_path):

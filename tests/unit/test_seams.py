@@ -5,7 +5,7 @@ one table of numerical defaults."""
 from __future__ import annotations
 
 import pytest
-from ancfpipe import analyses, defaults, dynamics, eigen, statics
+from ancfpipe import analyses, defaults, dynamics, eigen, statics, timestep
 from ancfpipe.errors import ComputationError, InputError, param
 from ancfpipe.geometry import paper_l_pipe
 from ancfpipe.model import Model, Parameters
@@ -33,14 +33,14 @@ def test_refused_dt_is_neutral_in_the_numerics_and_a_scene_key_in_the_analyses()
     """choose_step names the parameter dt; the analyses name the scene key that set it."""
     model = _model()
     with pytest.raises(InputError) as err:
-        dynamics.choose_step(model, model.q0[model.free], dt=1.0)
+        timestep.choose_step(model, model.q0[model.free], dt=1.0)
     assert err.value.field == "dt" and "above the RK4 stability limit" in err.value.problem
     scene = parse_scene({
         "geometry": {"segments": [{"kind": "straight", "length": 1.0, "elements": 4}]},
         "supports": {"start": "clamped"}, "parameters": {"beta": 0.5, "Pi0": 1e4},
         "numerics": {"dt": 1.0}, "analysis": {"response": {"t_end": 1.0}}})
     with pytest.raises(InputError) as err:
-        analyses.preflight(scene, analyses.build_model(scene))
+        analyses.preflight(scene, scene.model())
     assert err.value.field == "numerics.dt"
 
 
@@ -49,9 +49,9 @@ def test_computation_error_names_settings_neutrally_until_translated():
     err = ComputationError(f"reduce {param('dt')} or raise {param('steps_per_period')}")
     err.add_note(f"at {param('newton_tol')}")
     assert str(err) == "reduce dt or raise steps_per_period"
-    named = err.naming(analyses.SCENE_KEYS)
+    named = err.naming(analyses.keys.SCENE_KEYS)
     assert type(named) is ComputationError
     assert str(named) == "reduce numerics.dt or raise numerics.steps_per_period"
     assert named.__notes__ == ["at numerics.newton_tol"]
     stalled = statics.SingularTangent(f"use {param('gauss_points')} = 5")
-    assert type(stalled.naming(analyses.SCENE_KEYS)) is statics.SingularTangent
+    assert type(stalled.naming(analyses.keys.SCENE_KEYS)) is statics.SingularTangent

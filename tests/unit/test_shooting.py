@@ -9,15 +9,15 @@ import math
 
 import numpy as np
 import pytest
-
 from ancfpipe import eigen
-from ancfpipe.dynamics import choose_step, simulate, tip_perturbation
+from ancfpipe.dynamics import simulate, tip_perturbation
 from ancfpipe.errors import InputError
 from ancfpipe.geometry import paper_l_pipe
 from ancfpipe.model import Model, Parameters
 from ancfpipe.shooting import floquet, orbit_tip, period_map, shoot
 from ancfpipe.statics import continuation
 from ancfpipe.supports import Support
+from ancfpipe.timestep import choose_step
 
 TIP_X0 = 0.5455399241225271  # the reference tip's X (docs: tip X is relative to it)
 

@@ -7,9 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from ancfpipe import analyses as an
-from ancfpipe import dynamics, eigen
+from ancfpipe import eigen, timestep
 from ancfpipe.defaults import STEPS_PER_PERIOD
 from ancfpipe.scene import load_scene
 
@@ -19,7 +18,7 @@ SCENES = Path(__file__).resolve().parents[2] / "runtime" / "scenes"
 @pytest.fixture(scope="module")
 def l_pipe():
     scene = load_scene(SCENES / "l_pipe.toml")
-    return scene, an.build_model(scene)
+    return scene, scene.model()
 
 
 @pytest.mark.parametrize("u", [0.0, 5.0, 8.0])
@@ -28,7 +27,7 @@ def test_implicit_step_is_the_dense_rule(l_pipe, u, period):
     """dt = 2 pi / (40 omega_fast), omega_fast the 4th lowest |w| (or twice the forcing), as
     from the dense spectrum (to its round-off), and |lambda|max estimated within 5 %."""
     scene, model = l_pipe
-    q = an._equilibrium(scene, model, u, None)[model.free]
+    q = an.common.equilibrium(scene, model, u, None)[model.free]
     model.set(u=u)
     dense = eigen.spectrum(model, q)
     fast = float(np.sort(np.abs(dense.w))[3])
@@ -38,7 +37,7 @@ def test_implicit_step_is_the_dense_rule(l_pipe, u, period):
     if period is not None:
         want = period / math.ceil(period / want - 1e-9)
     for method in ("hht", "genalpha"):
-        s = dynamics.choose_step(model, q, period=period, integrator=method)
+        s = timestep.choose_step(model, q, period=period, integrator=method)
         assert s.dt == pytest.approx(want, rel=1e-10)
         assert s.dt_max == math.inf
         rho = float(np.abs(dense.lam).max())
@@ -50,12 +49,12 @@ def test_rk4_step_limit_is_the_stability_boundary(l_pipe):
     """At the returned h every stiff eigenvalue has |R(h lambda)| <= 1; 1e-6 above it one
     has |R| > 1 (the bisection's 60 halvings resolve h to far better than that)."""
     scene, model = l_pipe
-    q = an._equilibrium(scene, model, 5.0, None)[model.free]
+    q = an.common.equilibrium(scene, model, 5.0, None)[model.free]
     model.set(u=5.0)
     lam = eigen.spectrum(model, q).lam
-    h = dynamics.rk4_step_limit(lam)
+    h = timestep.rk4_step_limit(lam)
     stiff = lam[np.abs(lam) >= 0.05 * np.abs(lam).max()]
     stable = stiff[stiff.real < 0]
-    assert np.all(dynamics.rk4_amplification(h * stable) <= 1.0 + 1e-12)
-    assert np.any(dynamics.rk4_amplification(h * (1 + 1e-6) * stable) > 1.0 + 1e-12)
+    assert np.all(timestep.rk4_amplification(h * stable) <= 1.0 + 1e-12)
+    assert np.any(timestep.rk4_amplification(h * (1 + 1e-6) * stable) > 1.0 + 1e-12)
     assert 2.3e-4 < h < 2.7e-4  # tests/integration/test_runtime.py, docs/model.md row 11

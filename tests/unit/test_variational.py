@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from ancfpipe import _core
 from ancfpipe.geometry import paper_l_pipe
 from ancfpipe.model import Model, Parameters
@@ -69,8 +68,8 @@ def test_benettin_logs_at_an_equilibrium_are_the_rk4_growth_factors():
     the QR logs of one step sum to ln |det R(h J)| = sum_i ln |R(h lambda_i)| (R the RK4
     polynomial: not int tr J dt, which RK4's damping of the stiff axial modes does not keep).
     Tolerance 1e-9 relative (eigenvalue round-off); the rows come back orthonormal."""
-    from ancfpipe.dynamics import rk4_amplification
     from ancfpipe.statics import continuation
+    from ancfpipe.timestep import rk4_amplification
 
     m = Model(paper_l_pipe(4), (Support(0, "clamped"),), Parameters(beta=0.5, Pi0=1e4),
               flow=True)

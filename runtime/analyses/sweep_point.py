@@ -13,12 +13,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import steady
-from .dynamics import simulate_with
-from .defaults import Numerics
-from .model import Model, Parameters
-from .scene import BifurcationAnalysis
-from .statics import continuation
+from .. import steady
+from ..defaults import Numerics
+from ..dynamics import simulate_with, start_state
+from ..model import Model, Parameters
+from ..scene_types import BifurcationAnalysis
+from ..statics import continuation
 
 
 @dataclass(frozen=True, eq=False)
@@ -102,7 +102,7 @@ def _sampled(spec: PointSpec, value: float, warm: np.ndarray | None):
     if model.base and warm is not None:
         y0 = warm[1 + n:]
     else:
-        y0 = steady.start_state(model, q_eq, spec.perturb)
+        y0 = start_state(model, q_eq, spec.perturb)
     c = 0 if a.record == "x" else 1
     if a.sampling == "stroboscopic":
         samples, r = steady.stroboscopic(num, model, y0, q_eq, a.t_transient, a.samples,
@@ -117,8 +117,8 @@ def point_class(spec: PointSpec, model: Model, samples: np.ndarray, r, c: int) -
     more forcing periods recorded at every step, which also give the tip rate for the
     Poincare map) or classify.classify_response of a peak-sampled record; the exponent over
     ``lyapunov_time`` from the final state when ``analysis.lyapunov``."""
-    from .classify import classify_response, classify_samples, renorm_interval  # lazy
-    from .lyapunov import lyapunov
+    from ..classify import classify_response, classify_samples, renorm_interval  # lazy
+    from ..lyapunov import lyapunov
 
     a = spec.analysis
     ref = steady.tip_reference(model)[c]

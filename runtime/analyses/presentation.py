@@ -10,7 +10,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .model import Model
+from ..jsonable import json_float
+from ..model import Model
 
 Progress = Callable[[str], None]
 
@@ -43,16 +44,8 @@ def newton_summary(residual: float, relative: float, tol: float) -> dict:
     """Summary fields of the achieved Newton residual: ``newton_residual`` (largest max |r|,
     absolute, dimensionless force), ``newton_residual_relative`` (largest max |r| / s, the
     force scale of ancfpipe.statics) and ``newton_tol`` (the relative tolerance)."""
-    return {"newton_residual": _json_float(residual),
-            "newton_residual_relative": _json_float(relative), "newton_tol": float(tol)}
-
-
-def _json_float(value: float | None) -> float | None:
-    """A float for JSON: NaN and infinities become None."""
-    if value is None:
-        return None
-    value = float(value)
-    return value if math.isfinite(value) else None
+    return {"newton_residual": json_float(residual),
+            "newton_residual_relative": json_float(relative), "newton_tol": float(tol)}
 
 
 def _shapes(model: Model, q: np.ndarray) -> list[np.ndarray]:

@@ -10,10 +10,10 @@ from typing import TypeVar
 
 import numpy as np
 
-from .dynamics import StepChoice, step_for
-from .errors import ComputationError, InputError
-from .model import Model
-from .scene import Scene
+from ..errors import ComputationError, InputError
+from ..model import Model
+from ..scene_types import Scene
+from ..timestep import StepChoice, step_for
 
 T = TypeVar("T")
 

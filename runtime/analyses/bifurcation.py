@@ -1,0 +1,273 @@
+# SPDX-License-Identifier: MIT
+"""The bifurcation analysis: sweeps of omega or u, classified (Figs. 6-8, 11, 12, 14)."""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+import time
+from dataclasses import asdict, replace
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .. import defaults as D
+from ..classify import classify_samples, recurrence
+from ..errors import InputError
+from ..integrators import ORDER
+from ..jsonable import plain
+from ..memory import memory_guard
+from ..model import Model
+from ..scene_types import BifurcationAnalysis, ResponseAnalysis, Scene
+from ..timestep import step_for
+from ..version import __version__
+from .common import Result, equilibrium, error_entry, plotting, scene_u, tip_is_free
+from .keys import scene_error, scene_keys
+from .presentation import NOT_ESTIMATED, Progress, throttled
+from .sweep_point import PointSpec, classified_point, sweep_cost, sweep_point
+
+if TYPE_CHECKING:
+    import concurrent.futures as cf
+
+#: Initial tip displacement of the bifurcation sweeps (defaults.SWEEP_PERTURBATION).
+SWEEP_PERTURBATION = D.SWEEP_PERTURBATION
+
+
+def _sweep_settings(scene: Scene, model: Model, a: BifurcationAnalysis,
+                    perturb: tuple[float, float]) -> dict:
+    """Everything that fixes a sweep's results, for its checkpoint key.
+
+    ``poincare_at`` (plots only) is left out, and ``lyapunov``/``lyapunov_time`` while the
+    exponent is off, so a sweep checkpointed before those keys existed keeps its key and
+    resumes (its points then carry no class: ``_point_classes`` classifies their samples).
+    """
+    pipe = model.pipe
+    settings = asdict(a)
+    settings.pop("poincare_at", None)
+    numerics = asdict(scene.numerics)
+    numerics.pop("error_estimate", None)  # no sweep point depends on it: --error-estimate resumes
+    if not a.lyapunov:
+        settings.pop("lyapunov", None)
+        settings.pop("lyapunov_time", None)
+    return {
+        "version": __version__,
+        "nodes": pipe.nodes, "element_length": pipe.element_length, "curved": pipe.curved,
+        "supports": [[s.node, s.kind] for s in model.supports],
+        "params": asdict(model.params), "flow": model.flow, "base": model.base,
+        "gauss_points": model.gauss_points, "analysis": settings,
+        "numerics": numerics, "perturb": list(perturb),
+    }
+
+
+def _sweep_perturbation(scene: Scene, model: Model) -> tuple[float, float]:
+    """The response's perturb_tip if the scene gives one, else SWEEP_PERTURBATION.
+
+    Zero when the tip is held by a support.
+    """
+    if not tip_is_free(model):
+        return (0.0, 0.0)
+    sweep = next((a for a in scene.analyses.values() if isinstance(a, BifurcationAnalysis)), None)
+    if sweep is not None and sweep.perturb_tip is not None:
+        return tuple(sweep.perturb_tip)
+    resp = next((a for a in scene.analyses.values() if isinstance(a, ResponseAnalysis)), None)
+    if resp is not None and any(resp.perturb_tip):
+        return tuple(resp.perturb_tip)
+    return SWEEP_PERTURBATION
+
+
+@scene_keys
+@memory_guard("the bifurcation analysis")
+def run(scene: Scene, model: Model, analysis: BifurcationAnalysis, outdir: Path,
+                progress: Progress | None = None, *, executor: cf.Executor | None = None,
+                perturb: tuple[float, float] | None = None, plot: bool = True) -> Result:
+    """Sweep of omega or u, sampled stroboscopically or at peaks (Figs. 6-8, 11, 12, 14).
+
+    Runs through sweeps.run_sweep, resumable: finished values are checkpointed under
+    ``outdir/.sweep-bifurcation/<key hash>/`` and never recomputed. The key hashes the model,
+    the sweep settings and the numerics, so a changed scene starts a fresh folder.
+
+    Args:
+        scene, model, analysis, outdir, progress: as for every analysis.
+        executor: concurrent.futures executor for the chunks (default: the pool of
+            ancfpipe.pool, owned by sweeps.run_sweep).
+        perturb: initial tip displacement (default: the response's perturb_tip, else
+            SWEEP_PERTURBATION).
+        plot: write bifurcation.png (False: no picture, matplotlib not imported).
+
+    Summary: ``parameter``, ``values``, ``samples`` (one list per value), ``record``,
+    ``sampling``, ``checkpoints`` (the folder), ``classes`` (per value: ``value``,
+    ``class``, ``reason`` and the evidence in brief, ``source`` "computed" or
+    "checkpoint samples") and ``class_counts``. Plots: bifurcation.png coloured by class,
+    and bifurcation_poincare.png for the values of ``poincare_at``.
+    """
+    from ..sweeps import run_sweep, sweep_key  # sweeps and their pool: only when one runs
+
+    a = analysis
+    perturb = _sweep_perturbation(scene, model) if perturb is None else tuple(perturb)
+    u0 = scene_u(scene, model)
+    q_eq = None
+    if a.parameter == "omega":
+        q_eq = equilibrium(scene, model, u0, progress)[model.free]
+    model.set(u=u0, omega=scene.excitation.omega if scene.excitation else 0.0)
+    key = sweep_key(a.parameter, _sweep_settings(scene, model, a, perturb))
+    spec = PointSpec(token=key, pipe=model.pipe, supports=tuple(model.supports),
+                     params=model.params, flow=model.flow, base=model.base,
+                     gauss_points=model.gauss_points, analysis=a, numerics=scene.numerics,
+                     perturb=perturb, q_eq=q_eq)
+    folder = outdir / ".sweep-bifurcation" / key.split(":")[1]
+    values = a.values()
+    if progress is not None:
+        progress(f"bifurcation: {values.size} values of {a.parameter} "
+                 f"({values[0]:g} .. {values[-1]:g}, {a.sampling}), checkpoints in {folder}")
+    report = throttled(progress, 5.0)
+    try:
+        result = run_sweep(values, functools.partial(classified_point, spec),
+                           checkpoint_dir=folder,
+                           executor=executor, warm_start=a.warm_start, key=key,
+                           cost=sweep_cost(a, values),
+                           progress=lambda done, total: report(
+                               f"bifurcation: {done}/{total} values done"))
+    except InputError as err:
+        raise scene_error(err, scene) from None
+    samples = [np.asarray(s, dtype=float) for s in result.samples]
+    info = _point_classes(model, a, values, samples, result.info)
+    classes = [i["class"] for i in info]
+    p = model.params
+    fixed = [f"u = {p.u:g}"] if a.parameter == "omega" else []
+    if model.base:
+        fixed.append(f"d0 = {p.d0:g}")
+        if a.parameter == "u":
+            fixed.append(f"omega = {p.omega:g}")
+    pngs = [plotting().bifurcation(
+        outdir / "bifurcation.png", values, samples,
+        xlabel=r"$\omega$" if a.parameter == "omega" else "$u$",
+        ylabel=f"${a.record.upper()}_{{tip}}$ displacement ({a.sampling})",
+        title=", ".join(fixed) or "no excitation", classes=classes)] if plot else []
+    if plot and a.poincare_at:
+        at = sorted({int(np.argmin(np.abs(values - v))) for v in a.poincare_at})
+        from .. import plots_dynamics  # lazy: matplotlib only when plotting
+
+        pngs.append(plots_dynamics.poincare(
+            outdir / "bifurcation_poincare.png",
+            [(info[i].get("section") or {}).get("x", samples[i]) for i in at],
+            [(info[i].get("section") or {}).get("xdot") for i in at],
+            [f"{a.parameter} = {values[i]:g}: {classes[i]}" for i in at],
+            title=", ".join(fixed) or "no excitation"))
+    counts = {c: classes.count(c) for c in sorted(set(classes))}
+    if progress is not None:
+        progress("bifurcation: " + ", ".join(f"{c} {k}" for c, k in counts.items()))
+    error = _sweep_error(scene, model, spec, values, result, classes, progress)
+    summary = {"parameter": a.parameter, "values": values.tolist(),
+               "samples": [s.tolist() for s in samples], "record": a.record,
+               "sampling": a.sampling, "checkpoints": os.fspath(folder),
+               "classes": [plain(_brief(v, i)) for v, i in zip(values, info)],
+               "class_counts": counts, "error": error}
+    lengths = [s.size for s in samples]
+    arrays = {"values": values, "samples_flat": np.concatenate(samples),
+              "samples_offsets": np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64),
+              "classes": np.array(classes)}
+    return summary, arrays, pngs
+
+
+def _sweep_error(scene: Scene, model: Model, spec: PointSpec, values: np.ndarray, result,
+                 classes: list[str], progress: Progress | None) -> dict:
+    """Bifurcation ``error``: with numerics.error_estimate the temporal error of the samples
+    at one value, the periodic (or static) one with the fewest steps per forcing period (the
+    largest omega; u sweeps: the largest u), by running it at the sweep's step h and at h / 2
+    from the same start: max |S(h) - S(h / 2)| 2^p / (2^p - 1), p the integrator's order
+    (absolute, dimensionless length). Not per value: the others' errors are not estimated.
+    Chaotic and quasi-periodic values are skipped (pointwise errors mean nothing there)."""
+    t0 = time.perf_counter()
+    a, num = spec.analysis, scene.numerics
+    how = [f"samples: {num.integrator}; per value not estimated"]
+    if not num.error_estimate:
+        return error_entry(how, t0, samples=NOT_ESTIMATED)
+    if num.tolerance is not None:
+        return error_entry(how, t0, samples=f"not estimated: the adaptive integrator meets "
+                            f"numerics.tolerance = {num.tolerance:g} per value (relative)")
+    ok = [i for i, c in enumerate(classes) if c.startswith("period") or c == "static"]
+    if not ok:
+        return error_entry(how, t0, samples="not estimated: no periodic or static value "
+                            "(pointwise errors of chaotic or quasi-periodic samples mean nothing)")
+    i = ok[-1]  # values ascend: the largest omega (fewest steps per period) or u
+    warm = result.states[i - 1] if a.warm_start and i > 0 else None
+    n = model.n_free
+    q_eq = spec.q_eq if a.parameter == "omega" else np.asarray(result.states[i])[1:1 + n]
+    with model.at(**{a.parameter: float(values[i])}):
+        period = 2 * math.pi / float(values[i]) if a.parameter == "omega" else None
+        h = step_for(num, model, q_eq, num.dt, period).dt
+    if progress is not None:
+        progress(f"bifurcation: error estimate, {a.parameter} = {values[i]:g} at dt = {h:.3g} "
+                 "and dt / 2")
+    runs = []
+    for k, dt in enumerate((h, 0.5 * h)):
+        sp = replace(spec, numerics=replace(num, dt=dt), token=f"{spec.token}/error{k}")
+        runs.append(np.asarray(sweep_point(sp, float(values[i]), warm)[0], dtype=float))
+    p = 2.0 ** ORDER[num.integrator]
+    how.append(f"samples: the value {a.parameter} = {values[i]:g} run at dt = {h:.4g} and "
+               f"dt / 2 from the same start, max |S(dt) - S(dt / 2)| 2^p / (2^p - 1), "
+               f"p = {ORDER[num.integrator]}")
+    if runs[0].shape != runs[1].shape:
+        return error_entry(how, t0, samples="not estimated: the two runs give different "
+                            "numbers of samples (peaks)", at=float(values[i]))
+    err = float(np.abs(runs[0] - runs[1]).max(initial=0.0)) * p / (p - 1.0)
+    return error_entry(how, t0, samples=err, at=float(values[i]), dt=h)
+
+
+def _point_classes(model: Model, a: BifurcationAnalysis, values: np.ndarray,
+                   samples: list[np.ndarray], info: list) -> list[dict]:
+    """The class of every sweep point: as computed by sweep_point, or, for a point loaded
+    from a checkpoint written without one, from its stored samples alone
+    (``source = "checkpoint samples"``; stroboscopic: classify_samples with the samples'
+    own spread as the scale; peaks: the recurrence of the alternate extrema)."""
+    out = []
+    for v, s, i in zip(values, samples, info):
+        if i is not None:
+            if (i["class"] == "unresolved" and not a.lyapunov
+                    and "Lyapunov" in i.get("reason", "")):
+                i["reason"] += " (set analysis.bifurcation.lyapunov = true)"
+            out.append(i)
+            continue
+        if a.sampling == "stroboscopic":
+            omega = float(v) if a.parameter == "omega" else model.params.omega
+            c = classify_samples(s, omega, a.periods, float(np.ptp(s)) if s.size else 0.0)
+        else:
+            c = _class_from_extrema(s, recurrence)
+        c["source"] = "checkpoint samples"
+        c["reason"] += ("; classified from the checkpoint's samples (written without a "
+                        "class: no spectrum of the motion or exponent)")
+        out.append(c)
+    return out
+
+
+def _class_from_extrema(s: np.ndarray, recurrence) -> dict:
+    """Class from the last extrema of a peak-sampled point (maxima and minima alternate)."""
+    if s.size <= 1:
+        return {"class": "static", "reason": "one sample: the motion died out"}
+    start = 0 if s.size < 2 or s[0] > s[1] else 1
+    tops = s[start::2]
+    tol = 1e-3 * max(float(np.ptp(s)), 1e-6)
+    n, errors = recurrence(tops, 8, tol)
+    if n is None:
+        return {"class": "unresolved", "reason": "the maxima do not recur up to period 8",
+                "poincare": {"clusters": None, "recurrence_error": errors}}
+    return {"class": f"period-{n}", "period": n, "reason": f"{n} cluster(s) of maxima",
+            "poincare": {"clusters": n, "spread": errors[n - 1]}}
+
+
+def _brief(value: float, info: dict) -> dict:
+    """A sweep point's class with its evidence in brief, for summary.json."""
+    out = {"value": float(value), "class": info["class"], "reason": info.get("reason", ""),
+           "source": info.get("source")}
+    pc = info.get("poincare") or {}
+    out["clusters"], out["spread"] = pc.get("clusters"), pc.get("spread")
+    sp = info.get("spectrum")
+    if sp:
+        out["lines"] = [round(float(f), 6) for f, _ in sp.get("lines", [])[:4]]
+        out["commensurate"] = sp.get("commensurate")
+    ly = info.get("lyapunov")
+    if ly:
+        out["exponent"], out["half_width"] = ly["exponents"][0], ly["half_width"][0]
+    return out

@@ -1,0 +1,47 @@
+# SPDX-License-Identifier: MIT
+"""Checks made before any computation that need the model as well as the scene."""
+
+from __future__ import annotations
+
+from .. import budget
+from ..errors import InputError
+from ..model import Model
+from ..scene_types import BifurcationAnalysis, ResponseAnalysis, Scene, StabilityAnalysis
+from .common import scene_u, tip_is_free
+from .keys import _dt_field, _step, scene_keys
+
+
+@scene_keys
+def preflight(scene: Scene, model: Model) -> None:
+    """Cheap checks that scene validation cannot make without a model; run before computing.
+
+    Refuses a scene whose estimated memory exceeds the safe share of the RAM
+    (budget.check; the time limit is the CLI's, --allow-large), a stability scan below u = 0
+    (the scan continues the statics upwards from 0), a tip perturbation of a held tip, and a
+    time step above the RK4 stability limit (checked about the reference state: the limit
+    hardly depends on the state, docs/model.md row 11).
+
+    Raises:
+        InputError: naming the key.
+    """
+    src = scene.source
+    budget.check(scene, allow_large=True)
+    for name, a in scene.analyses.items():
+        field = f"analysis.{name}"
+        if isinstance(a, StabilityAnalysis) and a.u_min < 0:
+            raise InputError(f"{field}.u_min", f"must be >= 0, got {a.u_min!r}",
+                             "the scan starts from the static path at u = 0; give u_min >= 0", src)
+        if isinstance(a, ResponseAnalysis):
+            if any(a.perturb_tip) and not tip_is_free(model):
+                raise InputError(f"{field}.perturb_tip", "the tip position is held by a support",
+                                 "perturb a free end, or leave perturb_tip out", src)
+            dt = a.dt
+            key = _dt_field(scene, dt, f"{field}.dt")
+        elif isinstance(a, BifurcationAnalysis):
+            dt, key = scene.numerics.dt, "numerics.dt"
+        else:
+            continue
+        if dt is not None:
+            u = a.u if isinstance(a, ResponseAnalysis) else scene_u(scene, model)
+            with model.at(u=u):
+                _step(scene, model, model.q0[model.free], dt, key)

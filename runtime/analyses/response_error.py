@@ -1,0 +1,152 @@
+# SPDX-License-Identifier: MIT
+"""The response's ``error`` entry (docs/scenes.md, "Errors in summary.json"), beside the
+estimators it reads (accuracy: step doubling, the linearised integrator, dt / 2)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .. import accuracy
+from ..errors import ComputationError
+from ..model import Model
+from ..scene_types import ResponseAnalysis, Scene
+from .common import error_entry
+from .presentation import NOT_ESTIMATED, Progress
+
+
+def response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.ndarray,
+                    step, first: int, every: int, period: float | None, summary: dict,
+                    progress: Progress | None) -> dict:
+    """Response ``error`` (docs/scenes.md, "Errors in summary.json"): relative errors of the
+    reported quantities in integrators.integrate's keys (``tip_x_range``, ``frequency``,
+    ``strobe``, ``max``) and absolute ones of ``tip_min``/``tip_max``, with ``how``.
+
+    genalpha / newmark / a tolerance: the integrator's own estimate (a second run). Fixed-step
+    rk4 and hht, always: step doubling (accuracy.coarse_step_estimate: a run at 2 dt, for
+    HHT also 4 dt and the observed order) where 2 dt is within RK4_DOUBLING_LIMIT of the RK4
+    stability limit and the runs succeed, else the linearised integrator's
+    frequency error and numerical damping at dominant_omega (accuracy.linearised_error).
+    ``dt_half``: a second run at dt / 2 and Richardson (accuracy.response_estimate) with
+    numerics.error_estimate. Chaotic motion (the classification): pointwise errors
+    (``strobe``) are meaningless and the ``horizon`` is reported instead.
+    """
+    t0 = time.perf_counter()
+    num = scene.numerics
+    h = step.dt
+    n_rec = summary["window"][1] - summary["window"][0]
+    chaotic = summary["classification"].get("class") == "chaotic"
+    fields: dict = {"tip_sampling": _sampling_error(summary, h * every)}
+    how = ["tip_min/tip_max: extrema of the cubic Hermite interpolant of the recorded tip and "
+           "its rate; tip_sampling bounds its error, (omega dt_rec)^4 / 384 of the half "
+           "range (raw samples: (omega dt_rec)^2 / 8)"]
+    if r.error:
+        how.append(f"integrator ({r.integrator}): {r.error.get('how', '')}")
+        fields.update({k: v for k, v in r.error.items() if k != "how"})
+        fields["dt_half"] = ("not estimated: the integrator's own estimate (a second run) is "
+                             "the one given")
+        return error_entry(how, t0, **fields)
+    if r.t.size < 4 or n_rec <= 0:
+        how.append("not estimated: fewer than 4 samples recorded")
+        return error_entry(how, t0, **fields)
+    cheap = None
+    if r.integrator == "rk4" and 2.0 * h > accuracy.RK4_DOUBLING_LIMIT * step.dt_max:
+        why = (f"2 dt = {2 * h:.4g} is above {accuracy.RK4_DOUBLING_LIMIT:g} of the RK4 "
+               f"stability limit {step.dt_max:.4g}")
+    else:
+        try:
+            cheap = accuracy.coarse_step_estimate(
+                model, y0, a.t_end, step, r.t, r.tip, r.tip_rate, first, every, r.integrator,
+                num.hht_alpha, period)
+        except ComputationError as err:
+            why = f"the run at 2 dt = {2 * h:.4g} failed ({' '.join(str(err).split()[:12])} ...)"
+    horizon = ("not estimated: no second run (set numerics.error_estimate = true, or "
+               "--error-estimate)")
+    if cheap is not None:
+        fields.update(_quantity_errors(cheap))
+        how.append(next(iter(cheap.quantities.values())).method)
+        horizon = cheap.horizon
+        fields["horizon_how"] = cheap.note
+    else:
+        fields.update(_linearised(r.integrator, summary["dominant_omega"], h, num.hht_alpha,
+                                  a.t_end, period is not None))
+        how.append(f"linearised: the {r.integrator} amplification at dominant_omega and dt "
+                   f"({why}): frequency error, numerical damping_ratio and the phase error "
+                   "at t_end; an indication only, not shown honest: the higher modes and "
+                   "harmonics are not included (set numerics.error_estimate = true for "
+                   "dt_half)")
+    if num.error_estimate:
+        if progress is not None:
+            progress("response: error estimate, a second run at dt / 2")
+        est = accuracy.response_estimate(model, y0, a.t_end, first * h, dt=h,
+                                         integrator=r.integrator, hht_alpha=num.hht_alpha,
+                                         period=period)
+        fine = _pointwise(_quantity_errors(est), chaotic, est.horizon)
+        fine["horizon_how"] = est.note
+        fine["wall_time"] = est.wall_time
+        fields["dt_half"] = fine
+        if isinstance(horizon, str):  # no cheap second run: the horizon of these two
+            horizon = est.horizon
+            fields["horizon_how"] = est.note
+        how.append(f"dt_half: {next(iter(est.quantities.values())).method}")
+    else:
+        fields["dt_half"] = NOT_ESTIMATED
+    return error_entry(how, t0, **_pointwise(fields, chaotic, horizon))
+
+
+def _quantity_errors(est) -> dict:
+    """accuracy.ResponseEstimate -> the error fields: absolute tip_min, tip_max and the
+    relative ones (accuracy.relative_errors)."""
+    q = est.quantities
+    value = {k: e.value for k, e in q.items()}
+    error = {k: e.error for k, e in q.items()}
+    # the error of the displacement's extremes is the tip position's (same offset)
+    return {"tip_min": error["tip_min"], "tip_max": error["tip_max"],
+            **accuracy.relative_errors(error, value)}
+
+
+def _linearised(integrator: str, omega: float | None, h: float, alpha: float,
+                t_end: float, forced: bool) -> dict:
+    none = ("not estimated: the linearised estimate gives the frequency only (set "
+            "numerics.error_estimate = true, or --error-estimate, for dt_half)")
+    keys = ("tip_min", "tip_max", "tip_x_range") + (("strobe",) if forced else ())
+    out = {k: none for k in keys}
+    if omega is None or not omega > 0:
+        return {**out, "frequency": None, "damping_ratio": None, "phase": None, "max": None}
+    rel, zeta = accuracy.linearised_error(integrator, omega, h, alpha)
+    return {**out, "frequency": rel, "damping_ratio": zeta, "phase": rel * omega * t_end,
+            "max": rel}
+
+
+def _sampling_error(summary: dict, spacing: float) -> float | None:
+    """(omega dt_rec)^4 / 384 of the tip's half range: the bound on the Hermite interpolant's
+    error of a sinusoid at dominant_omega sampled every dt_rec."""
+    w = summary["dominant_omega"]
+    if w is None or summary["tip_min"] is None:
+        return None
+    half = 0.5 * max(hi - lo for lo, hi in zip(summary["tip_min"], summary["tip_max"]))
+    return (w * spacing) ** 4 / 384.0 * half
+
+
+def _pointwise(fields: dict, chaotic: bool, horizon) -> dict:
+    """The ``horizon`` of two runs (None: they stay within accuracy.PART_DISTANCE; a string:
+    there is no second run) and, for chaotic motion or runs that part, the pointwise errors
+    (``strobe``) replaced by what they mean; ``max`` then of tip_x_range and frequency."""
+    fields = dict(fields, horizon=horizon)
+    parted = isinstance(horizon, float)
+    if not (chaotic or parted):
+        return fields
+    when = f"t = {horizon:.4g}" if parted else "a time not estimated"
+    if "strobe" in fields:
+        fields["strobe"] = (f"meaningless: the runs part by {accuracy.PART_DISTANCE:g} at "
+                            f"{when} (the predictability horizon); pointwise values after it "
+                            "have no error")
+    spread = [fields.get(k) for k in ("tip_x_range", "frequency")]
+    fields["max"] = max((v for v in spread if isinstance(v, float)), default=None)
+    fields["note"] = ("chaotic (classification): tip_x_range and frequency errors are the "
+                      "spread of two runs, not errors" if chaotic else
+                      f"the runs part at {when}: chaotic motion (then tip_x_range and "
+                      "frequency errors are only the spread of two runs) or the phase drift "
+                      "of a periodic one (then they are errors)")
+    return fields
