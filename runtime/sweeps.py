@@ -211,13 +211,14 @@ def _load_point(path: Path, value: float) -> tuple[np.ndarray, State, Info] | No
         return None
 
 
-def _load_finished(checkpoint_dir: Path, values: np.ndarray
+def _load_finished(checkpoint_dir: Path, values: np.ndarray, with_info: bool = False
                    ) -> dict[int, tuple[np.ndarray, State, Info]]:
+    """The finished points by index (``with_info``: only those whose checkpoint has info)."""
     done = {}
     for index, path in _finished_files(checkpoint_dir).items():
         if index < values.size:
             point = _load_point(path, float(values[index]))
-            if point is not None:
+            if point is not None and (point[2] is not None or not with_info):
                 done[index] = point
     return done
 
@@ -443,6 +444,7 @@ def run_sweep(
     progress: Progress | None = None,
     key: str = "",
     cost: Sequence[float] | np.ndarray | None = None,
+    with_info: bool = False,
 ) -> SweepResult:
     """Evaluate ``task`` over ``values`` in parallel contiguous chunks, resumably.
 
@@ -474,6 +476,8 @@ def run_sweep(
             ``values``. A folder holding another sweep raises ValueError.
         cost: Relative cost of each value (positive); chunks are cut at equal total cost so
             that the workers finish together (e.g. omega sweeps: low omega costs more).
+        with_info: The task returns ``info`` for every point; a checkpoint without it
+            (written by a version whose task did not) is computed again.
 
     Returns:
         The SweepResult in the order of ``values``.
@@ -509,7 +513,7 @@ def run_sweep(
     with atomic.lock(folder / LOCK, waiting=lambda holder: reporter.report(poll=True)):
         _check_or_write_manifest(folder, vals, key)
         _remove_stale_stop_files(folder)
-        done = _load_finished(folder, vals)
+        done = _load_finished(folder, vals, with_info)
         chunks = _plan_chunks(vals, chunk_count, done, weights)
         reporter.known = len(done)
         reporter.report()

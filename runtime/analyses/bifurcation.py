@@ -14,7 +14,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .. import defaults as D
-from ..classify import classify_samples, recurrence
 from ..errors import InputError
 from ..integrators import ORDER
 from ..jsonable import plain
@@ -40,8 +39,8 @@ def _sweep_settings(scene: Scene, model: Model, a: BifurcationAnalysis,
     """Everything that fixes a sweep's results, for its checkpoint key.
 
     ``poincare_at`` (plots only) is left out, and ``lyapunov``/``lyapunov_time`` while the
-    exponent is off, so a sweep checkpointed before those keys existed keeps its key and
-    resumes (its points then carry no class: ``_point_classes`` classifies their samples).
+    exponent is off, so a sweep checkpointed before those keys existed keeps its key; its
+    points written without a class are computed again (sweeps.run_sweep's ``with_info``).
     """
     pipe = model.pipe
     settings = asdict(a)
@@ -98,8 +97,8 @@ def run(scene: Scene, model: Model, analysis: BifurcationAnalysis, outdir: Path,
 
     Summary: ``parameter``, ``values``, ``samples`` (one list per value), ``record``,
     ``sampling``, ``checkpoints`` (the folder), ``classes`` (per value: ``value``,
-    ``class``, ``reason`` and the evidence in brief, ``source`` "computed" or
-    "checkpoint samples") and ``class_counts``. Plots: bifurcation.png coloured by class,
+    ``class``, ``reason``, the evidence in brief and ``source`` "computed") and
+    ``class_counts``. Plots: bifurcation.png coloured by class,
     and bifurcation_poincare.png for the values of ``poincare_at``.
     """
     from ..sweeps import run_sweep, sweep_key  # sweeps and their pool: only when one runs
@@ -126,13 +125,13 @@ def run(scene: Scene, model: Model, analysis: BifurcationAnalysis, outdir: Path,
         result = run_sweep(values, functools.partial(classified_point, spec),
                            checkpoint_dir=folder,
                            executor=executor, warm_start=a.warm_start, key=key,
-                           cost=sweep_cost(a, values),
+                           cost=sweep_cost(a, values), with_info=True,
                            progress=lambda done, total: report(
                                f"bifurcation: {done}/{total} values done"))
     except InputError as err:
         raise scene_error(err, scene) from None
     samples = [np.asarray(s, dtype=float) for s in result.samples]
-    info = _point_classes(model, a, values, samples, result.info)
+    info = _point_classes(a, result.info)
     classes = [i["class"] for i in info]
     p = model.params
     fixed = [f"u = {p.u:g}"] if a.parameter == "omega" else []
@@ -216,45 +215,13 @@ def _sweep_error(scene: Scene, model: Model, spec: PointSpec, values: np.ndarray
     return error_entry(how, t0, samples=err, at=float(values[i]), dt=h)
 
 
-def _point_classes(model: Model, a: BifurcationAnalysis, values: np.ndarray,
-                   samples: list[np.ndarray], info: list) -> list[dict]:
-    """The class of every sweep point: as computed by sweep_point, or, for a point loaded
-    from a checkpoint written without one, from its stored samples alone
-    (``source = "checkpoint samples"``; stroboscopic: classify_samples with the samples'
-    own spread as the scale; peaks: the recurrence of the alternate extrema)."""
-    out = []
-    for v, s, i in zip(values, samples, info):
-        if i is not None:
-            if (i["class"] == "unresolved" and not a.lyapunov
-                    and "Lyapunov" in i.get("reason", "")):
-                i["reason"] += " (set analysis.bifurcation.lyapunov = true)"
-            out.append(i)
-            continue
-        if a.sampling == "stroboscopic":
-            omega = float(v) if a.parameter == "omega" else model.params.omega
-            c = classify_samples(s, omega, a.periods, float(np.ptp(s)) if s.size else 0.0)
-        else:
-            c = _class_from_extrema(s, recurrence)
-        c["source"] = "checkpoint samples"
-        c["reason"] += ("; classified from the checkpoint's samples (written without a "
-                        "class: no spectrum of the motion or exponent)")
-        out.append(c)
-    return out
-
-
-def _class_from_extrema(s: np.ndarray, recurrence) -> dict:
-    """Class from the last extrema of a peak-sampled point (maxima and minima alternate)."""
-    if s.size <= 1:
-        return {"class": "static", "reason": "one sample: the motion died out"}
-    start = 0 if s.size < 2 or s[0] > s[1] else 1
-    tops = s[start::2]
-    tol = 1e-3 * max(float(np.ptp(s)), 1e-6)
-    n, errors = recurrence(tops, 8, tol)
-    if n is None:
-        return {"class": "unresolved", "reason": "the maxima do not recur up to period 8",
-                "poincare": {"clusters": None, "recurrence_error": errors}}
-    return {"class": f"period-{n}", "period": n, "reason": f"{n} cluster(s) of maxima",
-            "poincare": {"clusters": n, "spread": errors[n - 1]}}
+def _point_classes(a: BifurcationAnalysis, info: list[dict]) -> list[dict]:
+    """The class of every sweep point as sweep_point computed it, the reason of an
+    unresolved one naming the key that would decide it."""
+    for i in info:
+        if i["class"] == "unresolved" and not a.lyapunov and "Lyapunov" in i.get("reason", ""):
+            i["reason"] += " (set analysis.bifurcation.lyapunov = true)"
+    return info
 
 
 def _brief(value: float, info: dict) -> dict:

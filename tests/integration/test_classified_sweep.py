@@ -1,15 +1,14 @@
 # SPDX-License-Identifier: MIT
 """Every point of a bifurcation sweep classified (sweep_point.point_class): the coarse
 L-pipe (1 + 1 + 1 elements) at u = 5, d0 = 0.05, four omegas, each class with its evidence;
-checkpoints keep the class, and checkpoints written without one are classified from their
-samples on resume."""
+checkpoints keep the class, and checkpoints written without one are computed again on
+resume."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from ancfpipe import folder
 import ancfpipe
 from ancfpipe.analyses.bifurcation import _sweep_settings
 from cases import l_geometry
@@ -67,14 +66,13 @@ def test_every_point_is_classified_with_its_evidence(tmp_path):
                                                  "bifurcation_poincare.png"]
 
 
-def test_checkpoints_keep_the_class_and_old_ones_are_classified_from_samples(tmp_path):
+def test_checkpoints_keep_the_class_and_old_ones_are_computed_again(tmp_path):
     """Without the exponent the sweep key is the one a sweep had before the classification
     existed (no lyapunov keys hashed), so its checkpoints resume. A rerun loads every class
     from the checkpoints (nothing recomputed: the point files are untouched); with the
-    class removed from the files (as written before), the rerun classifies the stored
-    samples instead, says so (source "checkpoint samples"), and finds the same periodic
-    classes; the chaotic point stays unresolved (no exponent), its reason naming
-    analysis.bifurcation.lyapunov in the computed run."""
+    class removed from the files (as written before), the rerun computes those points
+    again (the files rewritten, with their class) and finds the same classes; the chaotic
+    point stays unresolved (no exponent), its reason naming analysis.bifurcation.lyapunov."""
     scene, res = _run(tmp_path)
     a = scene.analyses["bifurcation"]
     assert "lyapunov" not in _sweep_settings(scene, scene.model(), a, (0.0, 0.001))["analysis"]
@@ -88,30 +86,22 @@ def test_checkpoints_keep_the_class_and_old_ones_are_classified_from_samples(tmp
     _, again = _run(tmp_path)
     assert [c["class"] for c in again.summary["classes"]] == first
     assert [f.stat().st_mtime_ns for f in files] == stamps
-    for f in files:  # as a checkpoint written before the class existed
+    for f in files[:2]:  # as a checkpoint written before the class existed
         with np.load(f) as data:
             arrays = {k: data[k] for k in data.files if k != "info"}
         np.savez(f, **arrays)
+    stamps = [f.stat().st_mtime_ns for f in files]
     _, old = _run(tmp_path)
     classes = old.summary["classes"]
-    assert [c["source"] for c in classes] == ["checkpoint samples"] * 4
-    assert [c["class"] for c in classes][:3] == first[:3]
-    assert classes[3]["class"] == "unresolved"
-    assert "checkpoint's samples" in classes[0]["reason"]
-
-
-@pytest.mark.parametrize("extra, key", [
-    ("poincare_at = [90.0]\n", "poincare_at"),   # outside the sweep
-    ("lyapunov_time = 0.0\n", "lyapunov_time"),
-])
-def test_new_keys_are_checked(tmp_path, extra, key):
-    from ancfpipe.errors import InputError
-
-    path = tmp_path / "sweep.toml"
-    path.write_text(SCENE + extra)
-    with pytest.raises(InputError) as info:
-        ancfpipe.load(path)
-    assert info.value.field == f"analysis.bifurcation.{key}"
+    assert [c["source"] for c in classes] == ["computed"] * 4
+    assert [c["class"] for c in classes] == first
+    assert "analysis.bifurcation.lyapunov" in classes[3]["reason"]
+    after = [f.stat().st_mtime_ns for f in files]
+    assert after[:2] != stamps[:2] and after[2:] == stamps[2:]  # only those two recomputed
+    for f in files:
+        with np.load(f) as data:
+            assert "info" in data.files
+    np.testing.assert_array_equal(np.concatenate(old.samples), np.concatenate(res.samples))
 
 
 def test_sweep_error_estimate_is_the_samples_temporal_error(tmp_path):

@@ -6,7 +6,6 @@ from pathlib import Path
 import matplotlib.image as mpimg
 import numpy as np
 import pytest
-from ancfpipe import folder
 from ancfpipe import spectra
 from ancfpipe import plots
 
