@@ -18,9 +18,9 @@ takes TOLERANCE_STEPS (tolerance / 1e-3)^(-1/3) steps per unit time, once and a 
 estimate; numerics.error_estimate's second mesh multiplies statics, modes and stability by
 1 + ESTIMATE_MESH, a fixed-step response by 1 + ESTIMATE_HALF_STEP. Per-unit costs are
 measured on this project's machine (x86_64 Xeon, 2 cores shared) by ``python -m
-ancfpipe.budget_measure`` (``budget_measure.measure``). Against whole runs on a quiet machine (L-pipe, static +
-stability + response to t = 2): 12 elements 2.6 s estimated / 3.2 s measured, 48: 13 / 14 s,
-96: 71 / 77 s; the Fig. 8(a) sweep 2.2 / 2.9 min. A loaded machine is slower (up to 13 times
+ancfpipe.budget_measure`` (``budget_measure.measure``). Against whole runs on a quiet
+machine (L-pipe, static + stability + response to t = 2): 12 elements 2.6 s estimated /
+3.2 s measured, 48: 13 / 14 s, 96: 71 / 77 s; the Fig. 8(a) sweep 2.2 / 2.9 min. A loaded machine is slower (up to 13 times
 at load 8 on 2 cores, where BLAS threads contend): the estimate tells minutes from days, and the
 limits are set far from the shipped scenes (at most a few minutes each).
 """

@@ -89,8 +89,12 @@ def classify(samples: np.ndarray, signal: np.ndarray, dt: float, omega: float | 
     Args:
         samples: Poincare samples (N,) or (N, d), N >= 2 max_period + 1 for period-n tests.
         signal: the recorded coordinate at uniform steps dt (for the spectrum and the
-            amplitude). omega: forcing frequency, None for an unforced system.
+            amplitude).
+        dt: the step of ``signal`` (dimensionless time).
+        omega: forcing frequency, None for an unforced system.
         exponent: the largest Lyapunov exponent with its interval (lyapunov.lyapunov).
+        max_period: the longest period tested (in forcing periods, or maxima).
+        recur: the recurrence tolerance, relative to the peak-to-peak.
         scale: the motion's peak-to-peak when ``signal`` is not the motion itself (e.g. the
             sample sequence, classify_samples): the tolerances are relative to it, and the
             lines are taken only if the signal varies by more than the recurrence tolerance.

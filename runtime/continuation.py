@@ -76,6 +76,7 @@ class CycleBranch:
     tol: float = 0.0  # Newton tolerance of every point (relative residual)
 
     def to_dict(self) -> dict:
+        """JSON-ready: the Hopf point, the points and the bifurcations."""
         return {"u_cr": self.u_cr, "omega_cr": self.omega_cr,
                 "period_cr": 2 * math.pi / self.omega_cr,
                 "points": [{"u": p.u, "period": p.period, "amplitude": p.amplitude,
@@ -153,8 +154,8 @@ def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
     T / T_cr and u) until u passes
     ``u_stop`` or ``max_points``; a step whose Newton fails is halved (down to ds / 16),
     and grows again by 1.5 up to ds after a success; the step that passes u_stop is
-    followed by a point at u = u_stop exactly (inserted before it). Steps per period: the RK4 step at the Hopf equilibrium,
-    fixed along the branch.
+    followed by a point at u = u_stop exactly (inserted before it). Steps per period: the
+    RK4 step at the Hopf equilibrium, fixed along the branch.
     """
     n = model.n_free
     q_eq = static_path(model, [u_cr]).q[0][model.free]
@@ -352,7 +353,8 @@ def forced_branch(model: Model, q_eq: np.ndarray, omega_start: float, omega_stop
 
     The first orbit: shooting from the equilibrium ``q_eq`` (free coordinates) at rest, or
     from the state after ``transient`` (dimensionless time) when given; if Newton fails
-    from there, once more after a transient of max(2 transient, RESTART_TRANSIENT). RK4 ``steps`` per
+    from there, once more after a transient of max(2 transient, RESTART_TRANSIENT). RK4
+    ``steps`` per
     period, fixed along the branch (default: the step of dynamics.choose_step at the
     longest period 2 pi / (omega_min / 1.25), so that the step stays below the stability
     limit down to omega_min / 1.25). ``step``: the largest arclength step in (RMS of y,

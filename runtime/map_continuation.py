@@ -63,6 +63,7 @@ class MapBranch:
     tol: float = 0.0  # Newton tolerance of every point (relative residual)
 
     def to_dict(self) -> dict:
+        """JSON-ready: the parameter, the points, the bifurcations and the stop reason."""
         return {"parameter": self.parameter,
                 "points": [{"value": p.p, "amplitude": p.amplitude,
                             "stable": p.floquet["stable"],
@@ -99,6 +100,8 @@ def crossing_value(mu: np.ndarray, kind: str) -> tuple[float, complex]:
 
 
 def stability_changes(mu_a: np.ndarray, mu_b: np.ndarray) -> list[str]:
+    """The bifurcations whose test function changes sign between the multipliers mu_a and
+    mu_b of two neighbours: "fold", "period-doubling", "neimark-sacker"."""
     sa, sb = _signs(mu_a), _signs(mu_b)
     out = []
     if sa[0] != sb[0]:

@@ -81,6 +81,8 @@ def response(
     power spectrum versus omega with the dominant peak marked; Poincare map.
 
     Args:
+        path: The PNG file written (atomically: a temporary name, then renamed).
+        dpi: Resolution of the PNG.
         t: Uniform dimensionless time tau (n,).
         x: Signal (n,), e.g. the tip displacement.
         y: Optional second signal (n,) added to the time history.

@@ -52,6 +52,7 @@ class AnalysisResult:
 
     @property
     def error(self) -> Mapping | None:
+        """The summary's ``error`` entry (None for an analysis without one)."""
         return self.summary.get("error")
 
     def free(self, q: np.ndarray) -> np.ndarray:
@@ -111,6 +112,7 @@ class ResponseResult(AnalysisResult):
 
     @property
     def q_final(self) -> np.ndarray:
+        """The final state's q in full coordinates."""
         return self.full(self.y_final[:self.dofmap.n_free])
 
 
@@ -123,6 +125,7 @@ class BifurcationResult(AnalysisResult):
 
     @property
     def samples(self) -> list[np.ndarray]:
+        """One array of samples per value (the .npz stores them flat with offsets)."""
         flat, off = self.arrays["samples_flat"], self.arrays["samples_offsets"]
         return [flat[a:b] for a, b in itertools.pairwise(off)]
 

@@ -88,7 +88,11 @@ def run(scene: Scene, model: Model, analysis: BifurcationAnalysis, outdir: Path,
     the sweep settings and the numerics, so a changed scene starts a fresh folder.
 
     Args:
-        scene, model, analysis, outdir, progress: as for every analysis.
+        scene: The validated scene.
+        model: Its model (scene.model()).
+        analysis: The [analysis.bifurcation] spec.
+        outdir: Folder of the plots and of the checkpoints (``.sweep-bifurcation``).
+        progress: Progress lines, or None.
         executor: concurrent.futures executor for the chunks (default: the pool of
             ancfpipe.pool, owned by sweeps.run_sweep).
         perturb: initial tip displacement (default: the response's perturb_tip, else

@@ -71,4 +71,5 @@ def error_entry(how: list[str], t0: float, **fields) -> dict:
 
 
 def newton_fields(residual: float, relative: float) -> dict:
+    """The error entry's Newton fields: the achieved max |r|, absolute and relative."""
     return {"newton_residual": residual, "newton_residual_relative": relative}
