@@ -44,7 +44,8 @@ DU = 1e-6  # central-difference step in u for dP/du
 @dataclass
 class CyclePoint:
     """A limit cycle on the branch: u, period T, y0 on it, its tip-X half peak-to-peak
-    ``amplitude`` (dimensionless length), Floquet verdict and multipliers."""
+    ``amplitude`` (dimensionless length), Floquet verdict and multipliers, and the Newton
+    ``iterations`` of its corrector."""
 
     u: float
     period: float
@@ -52,11 +53,13 @@ class CyclePoint:
     amplitude: float
     floquet: dict
     multipliers: np.ndarray
+    iterations: int = 0
 
 
 @dataclass
 class CycleBranch:
-    """The branch from the Hopf point: its points in order, the Hopf data and labels."""
+    """The branch from the Hopf point: its points in order, the Hopf data and labels;
+    ``failed``: the arclength steps whose Newton failed (each was retried at half the step)."""
 
     u_cr: float
     omega_cr: float
@@ -64,6 +67,7 @@ class CycleBranch:
     bifurcations: list[dict] = field(default_factory=list)
     steps: int = 0  # RK4 steps per period of every point's period map
     tol: float = 0.0  # Newton tolerance of every point (relative residual)
+    failed: int = 0  # arclength corrector solves that failed (the step then halved)
 
     def to_dict(self) -> dict:
         return {"u_cr": self.u_cr, "omega_cr": self.omega_cr,
@@ -171,9 +175,9 @@ def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
         def amp(X, a=a):
             return e @ (X[:2 * n] - y_eq) - a, np.r_[e, 0.0, 0.0]
 
-        X, Phi, _ = _newton(model, guess, steps, amp, tol, max_iter)
+        X, Phi, its = _newton(model, guess, steps, amp, tol, max_iter)
         X_list.append(X)
-        branch.points.append(_point(model, X, Phi, steps))
+        branch.points.append(_point(model, X, Phi, steps, its))
         _say(progress, branch.points[-1])
     scale = np.r_[np.full(2 * n, 1.0 / math.sqrt(2 * n)), 1.0 / T_cr, 1.0]
     h = ds
@@ -185,17 +189,18 @@ def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
             return t @ ((X - X0) * scale) - h, t * scale
 
         try:
-            X, Phi, _ = _newton(model, X_list[-1] + h * t / scale, steps, arclength, tol,
-                                max_iter)
+            X, Phi, its = _newton(model, X_list[-1] + h * t / scale, steps, arclength, tol,
+                                  max_iter)
         except ComputationError:
             if h < ds / 16:
                 raise
+            branch.failed += 1
             h /= 2  # a shorter step: the predictor is closer
             continue
         used, X0 = h, X_list[-1]
         h = min(ds, 1.5 * h)
         X_list.append(X)
-        branch.points.append(_point(model, X, Phi, steps))
+        branch.points.append(_point(model, X, Phi, steps, its))
         _say(progress, branch.points[-1])
         a, b = branch.points[-2], branch.points[-1]
         for kind in _changes(_nontrivial(a.multipliers), _nontrivial(b.multipliers)):
@@ -207,9 +212,9 @@ def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
         guess = a + (u_stop - a[-1]) / (b[-1] - a[-1]) * (b - a)
         grad = np.zeros(2 * n + 2)
         grad[-1] = 1.0
-        X, Phi, _ = _newton(model, guess, steps, lambda X: (X[-1] - u_stop, grad), tol,
-                            max_iter)
-        branch.points.insert(len(branch.points) - 1, _point(model, X, Phi, steps))
+        X, Phi, its = _newton(model, guess, steps, lambda X: (X[-1] - u_stop, grad), tol,
+                              max_iter)
+        branch.points.insert(len(branch.points) - 1, _point(model, X, Phi, steps, its))
         _say(progress, branch.points[-2])
     model.set(u=float(X_list[-1][-1]))
     return branch
@@ -252,13 +257,15 @@ def _say(progress: Callable[[str], None] | None, p: CyclePoint) -> None:
                  f"{p.amplitude:.5f}, {'stable' if p.floquet['stable'] else 'unstable'}")
 
 
-def _point(model: Model, X: np.ndarray, Phi: np.ndarray, steps: int) -> CyclePoint:
+def _point(model: Model, X: np.ndarray, Phi: np.ndarray, steps: int,
+           iterations: int = 0) -> CyclePoint:
     m = X.size - 2
     mu = np.linalg.eigvals(Phi)
     mu = mu[np.argsort(-np.abs(mu))]
     model.set(u=float(X[-1]))
     return CyclePoint(float(X[-1]), float(X[m]), X[:m].copy(),
-                      _amplitude(model, X[:m], float(X[m]), steps), floquet(mu, True), mu)
+                      _amplitude(model, X[:m], float(X[m]), steps), floquet(mu, True), mu,
+                      iterations)
 
 
 def hopf_fit(branch: CycleBranch, count: int = 3) -> dict:
