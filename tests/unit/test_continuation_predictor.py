@@ -140,3 +140,70 @@ def test_duffing_branch_corrector_iterations_stay_at_their_clean_count():
     assert its.mean() <= 3.5, (f"{its.mean():.2f} corrector iterations per point on average "
                                f"(clean 3.09), at most {its.max()}")
     assert its.max() <= 4, f"{np.count_nonzero(its > 4)} points needed more than 4 iterations"
+
+
+# ----------------------------------------------------------------------------- limit cycle
+
+
+def _largest_nontrivial(mu: np.ndarray) -> float:
+    """The largest modulus of an autonomous orbit's multipliers without the trivial one (the
+    multiplier nearest +1)."""
+    return float(np.abs(np.delete(mu, np.argmin(np.abs(mu - 1.0)))).max())
+
+DS = 0.5  # the step the default ds = 1 comes down to on this branch (its first solve fails)
+
+
+@pytest.mark.slow
+def test_limit_cycle_secant_predictor_and_a_point_against_shooting():
+    """The reduced L-pipe (2 + 2 + 2 elements) from its Hopf point: two small cycles
+    (amplitudes 0.2, 0.4 along the critical eigenvector), then one pseudo-arclength step of
+    ds = 0.5 along their secant. The step is taken without halving (branch.failed == 0;
+    with the predictor's sign flipped: 2 failures, the point then at arclength 0.125 and
+    u = 7.584 instead of 7.628), the corrected point lies at arclength ds along the secant
+    and within 0.5 ds of the secant prediction (measured 0.34 ds: the branch bends from the
+    Hopf point, u - u_cr ~ amplitude^2), and its corrector needs at most 8 Newton
+    iterations (measured 8; flipped: 10). At ds = 1 (the default) the first solve fails
+    and the step is halved to this one, on clean code as well.
+
+    The point is then checked against autonomous shooting (shooting.shoot, its own RK4
+    steps per period) at its u from a state after a transient of 30 from the equilibrium
+    with the tip moved by (0, 0.03): period within 1e-9 relative (measured 4e-13), tip-X
+    amplitude within 1e-5 relative (measured 7.7e-7: the two sample the orbit at different
+    steps, 1303 and 1296 per period), and the largest nontrivial Floquet multiplier's modulus
+    (0.868: stable) within 1e-8 (measured 2e-11). About 15 s."""
+    from ancfpipe import dynamics, eigen, shooting, statics
+    from ancfpipe.geometry import paper_l_pipe
+    from ancfpipe.model import Model, Parameters
+    from ancfpipe.supports import Support
+
+    m = Model(paper_l_pipe(2), (Support(0, "clamped"),), Parameters(beta=0.5, Pi0=1e4),
+              flow=True)
+    st = eigen.stability(m, u_max=9.0, tol=1e-6)
+    branch = continuation.limit_cycle_branch(m, st.u_cr, st.omega_cr, eps=(0.2, 0.4),
+                                             u_stop=8.0, ds=DS, max_points=3)
+    assert len(branch.points) == 3
+    n = m.n_free
+    scale = np.r_[np.full(2 * n, 1 / math.sqrt(2 * n)), st.omega_cr / (2 * math.pi), 1.0]
+    X = [np.r_[p.y0, p.period, p.u] * scale for p in branch.points]
+    secant = (X[1] - X[0]) / np.linalg.norm(X[1] - X[0])
+    d = X[2] - X[1]
+    along, off = float(secant @ d), float(np.linalg.norm(d - DS * secant))
+    p = branch.points[2]
+    assert branch.failed == 0, (f"{branch.failed} arclength solves failed (step halved) at "
+                                f"ds = {DS}; the first point at arclength {along:.3g}, "
+                                f"u = {p.u:.5f}")
+    assert along == pytest.approx(DS, rel=1e-6), f"first arclength point at {along:.4g}"
+    assert off <= 0.5 * DS, f"the corrected point {off / DS:.3g} ds from the prediction"
+    assert p.iterations <= 8, f"{p.iterations} corrector iterations (clean 8)"
+
+    q = statics.equilibrium(m, u=p.u)
+    m.set(u=p.u)
+    r = dynamics.simulate(m, dynamics.start_state(m, q[m.free], (0.0, 0.03)), 30.0,
+                          record_from=29.0)
+    orbit = shooting.shoot(m, r.y, period=p.period * 1.01)
+    _t, tip = shooting.orbit_tip(m, orbit)
+    amplitude = 0.5 * float(np.ptp(tip[:, 0]))
+    mu_branch, mu_shoot = (_largest_nontrivial(mu) for mu in (p.multipliers, orbit.multipliers))
+    assert orbit.period == pytest.approx(p.period, rel=1e-9)
+    assert amplitude == pytest.approx(p.amplitude, rel=1e-5)
+    assert mu_shoot == pytest.approx(mu_branch, abs=1e-8)
