@@ -150,6 +150,7 @@ def _largest_nontrivial(mu: np.ndarray) -> float:
     multiplier nearest +1)."""
     return float(np.abs(np.delete(mu, np.argmin(np.abs(mu - 1.0)))).max())
 
+
 DS = 0.5  # the step the default ds = 1 comes down to on this branch (its first solve fails)
 
 
@@ -167,7 +168,7 @@ def test_limit_cycle_secant_predictor_and_a_point_against_shooting():
 
     The point is then checked against autonomous shooting (shooting.shoot, its own RK4
     steps per period) at its u from a state after a transient of 30 from the equilibrium
-    with the tip moved by (0, 0.03): period within 1e-9 relative (measured 4e-13), tip-X
+    with the tip moved by (0, 0.03): period within 1e-9 relative (measured 7e-13), tip-X
     amplitude within 1e-5 relative (measured 7.7e-7: the two sample the orbit at different
     steps, 1303 and 1296 per period), and the largest nontrivial Floquet multiplier's modulus
     (0.868: stable) within 1e-8 (measured 2e-11). About 15 s."""
