@@ -8,7 +8,7 @@ other points. These tests check what the predictor does: how far the corrected p
 from the prediction, how many Newton iterations the corrector needs, and whether the step
 had to be halved.
 
-Forced branch: continuation.continue_map on a hardening Duffing oscillator written here
+Forced branch: map_continuation.continue_map on a hardening Duffing oscillator written here
 (pure Python RK4 and its exact tangent; independent of the pipe code, as in
 tests/unit/test_forced_continuation.py). Limit-cycle branch: the reduced 2 + 2 + 2 L-pipe from
 its Hopf point, one point checked against autonomous shooting at its u.
@@ -21,7 +21,7 @@ import math
 import numpy as np
 import pytest
 
-from ancfpipe import continuation
+from ancfpipe import continuation, map_continuation
 
 # x'' + c x' + k x + a x^3 = F cos(omega t), the Duffing oscillator of
 # tests/unit/test_forced_continuation.py: two folds between omega = 1.05 and 1.07
@@ -65,7 +65,7 @@ def _duffing_period(x: float, v: float, w: float, tangent: bool):
 
 
 def duffing_map(y: np.ndarray, w: float):
-    """continuation.PeriodMap of the Duffing oscillator: P, dP/dy, dP/domega (central
+    """map_continuation.PeriodMap of the Duffing oscillator: P, dP/dy, dP/domega (central
     differences, relative step 1e-6)."""
     P, Phi = _duffing_period(y[0], y[1], w, True)
     dw = 1e-6 * w
@@ -112,7 +112,7 @@ def test_duffing_arclength_points_are_reached_from_the_tangent_in_two_iterations
     arclength h exactly, and Newton needs 2 iterations per point. With the
     prediction on the wrong side (2 h away) it needs 3."""
     step = 1e-3
-    branch = continuation.continue_map(duffing_map, np.zeros(2), 0.6, 1.5, step, max_points=3)
+    branch = map_continuation.continue_map(duffing_map, np.zeros(2), 0.6, 1.5, step, max_points=3)
     s = _steps(branch, step)
     assert len(branch.points) == 3 and s.shape == (2, 2)
     np.testing.assert_allclose(s[:, 0], step, rtol=1e-6, err_msg="arclength of the steps")
@@ -128,7 +128,7 @@ def test_duffing_branch_corrector_iterations_stay_at_their_clean_count():
     at most 4 per point and 3.5 on average (measured: 3.09, nine points at 4; with the
     predictor's sign flipped 4.47, 45 points at 5). About 5 s (pure Python RK4)."""
     step = 0.05
-    branch = continuation.continue_map(duffing_map, np.zeros(2), 0.6, 1.5, step,
+    branch = map_continuation.continue_map(duffing_map, np.zeros(2), 0.6, 1.5, step,
                                        max_points=400)
     assert branch.stop_reason == "omega = 1.5 reached"
     folds = [b for b in branch.bifurcations if b["kind"] == "fold"]
