@@ -963,7 +963,7 @@ compiled right-hand side (Model.first_order()) and, for Radau and BDF, the analy
 dense output. Each SciPy run is stopped after {lim} (then marked with its projected time).
 The tip extremes are refined between samples by cubic Hermite interpolation with the recorded
 rate (accuracy.tip_extremes; the raw sample extremes carry an extra (omega dt)^2/8 of the
-amplitude), the frequency is plots.dominant_frequency over the window, so every integrator is
+amplitude), the frequency is spectra.dominant_frequency over the window, so every integrator is
 scored on the same window.
 
 The reference is RK4 at a quarter of its stability limit (an eighth for the chaotic case); its
@@ -1039,7 +1039,7 @@ own error is measured against RK4 at twice its step (the "reference check" rows)
         note = ""
         if res.get("crossing_omega"):
             wc, wf = res["crossing_omega"], float(res["ref_q"]["frequency"])
-            note = (f"\nThe spectral estimate itself (plots.dominant_frequency, {wf:.8g}) differs "
+            note = (f"\nThe spectral estimate itself (spectra.dominant_frequency, {wf:.8g}) differs "
                     f"from the reference's mean-crossing frequency ({wc:.8g}) by "
                     f"{fmt(abs(wf - wc) / wc, 2)} relative: the resolution of a "
                     f"{case.window[1] - case.window[0]:g}-unit record. Temporal errors of the "

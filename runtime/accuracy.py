@@ -324,7 +324,7 @@ def response_quantities(t: np.ndarray, tip: np.ndarray, rate: np.ndarray,
                         probes: Sequence[float] = ()) -> dict[str, np.ndarray]:
     """What a response summary reports, over the samples with window[0] <= t <= window[1]:
     ``tip_min``, ``tip_max`` ([X, Y], Hermite-refined), ``dominant_omega`` (of tip X, by
-    plots_response.dominant_frequency), ``strobe`` (tip X at the multiples of ``period``) and
+    spectra.dominant_frequency), ``strobe`` (tip X at the multiples of ``period``) and
     ``tip_at`` (tip [X, Y] at each probe time). Times are matched to samples to 1e-9 h.
 
     The spectrum takes the samples with t < window[1], so that its record is window[1] -
@@ -387,7 +387,7 @@ def response_estimate(model: Model, y0: np.ndarray, t_end: float, record_from: f
                       dt: float | None = None, integrator: str = "rk4",
                       hht_alpha: float = -0.05, period: float | None = None,
                       probes: Sequence[float] = ()) -> ResponseEstimate:
-    """Integrate eq. (5) from y0 at dt (dynamics.choose_step's rule if None) and at dt / 2;
+    """Integrate eq. (5) from y0 at dt (timestep.choose_step's rule if None) and at dt / 2;
     estimate the error of the dt run's response_quantities over [record_from, t_end] by
     Richardson with INTEGRATOR_ORDER. Both runs are recorded from t = 0 to find the horizon;
     both runs' quantities are taken on the dt run's sample times.

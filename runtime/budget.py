@@ -253,7 +253,7 @@ def _continuation_steps(u: float, u_step: float) -> float:
 
 
 def _dt(scene: Scene, mesh: _Mesh, dt: float | None, period: float | None) -> float:
-    """The time step the run will take (dynamics.choose_step's rules, estimated)."""
+    """The time step the run will take (timestep.choose_step's rules, estimated)."""
     num = scene.numerics
     if dt is None and num.integrator in ("hht", "genalpha", "newmark"):
         fast = max(OMEGA_4, 2.0 * 2.0 * math.pi / period) if period else OMEGA_4

@@ -362,7 +362,7 @@ def forced_branch(model: Model, q_eq: np.ndarray, omega_start: float, omega_stop
     from the state after ``transient`` (dimensionless time) when given; if Newton fails
     from there, once more after a transient of max(2 transient, RESTART_TRANSIENT). RK4
     ``steps`` per
-    period, fixed along the branch (default: the step of dynamics.choose_step at the
+    period, fixed along the branch (default: the step of timestep.choose_step at the
     longest period 2 pi / (omega_min / 1.25), so that the step stays below the stability
     limit down to omega_min / 1.25). ``step``: the largest arclength step in (RMS of y,
     omega). Amplitude: tip-X half peak-to-peak over a period.

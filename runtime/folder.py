@@ -85,7 +85,7 @@ def run_scene(scene: Scene, outdir: Path, analyses: Sequence[str] | None = None,
               executor=None, model=None, plots: bool = True) -> dict:
     """Run the scene's analyses into ``outdir``; return the summary written to summary.json.
 
-    ``model`` is the scene's model if already built and preflighted (analyses.build_model,
+    ``model`` is the scene's model if already built and preflighted (Scene.model,
     analyses.preflight); ``executor`` goes to the bifurcation sweep; ``plots=False`` writes
     no PNG (summary ``plots``: false). The folder contract
     (staging, summary.json last, stale files removed, one writer at a time) is in the

@@ -37,7 +37,7 @@ def record_bytes(model: Model, nsteps: int, start: int, every: int, snap_every: 
 
 def check_record(model: Model, nsteps: int, start: int, every: int, snap_every: int,
                   watched: int, h: float) -> None:
-    """Refuse, before allocating, record buffers beyond budget.memory_limit()."""
+    """Refuse, before allocating, record buffers beyond memory.memory_limit()."""
     need = record_bytes(model, nsteps, start, every, snap_every, watched)
     if need > memory_limit():
         samples = max(0, nsteps - start) // max(every, 1)
