@@ -20,9 +20,11 @@ estimate; numerics.error_estimate's second mesh multiplies statics, modes and st
 measured on this project's machine (x86_64 Xeon, 2 cores shared) by ``python -m
 ancfpipe.budget_measure`` (``budget_measure.measure``). Against whole runs on a quiet
 machine (L-pipe, static + stability + response to t = 2): 12 elements 2.6 s estimated /
-3.2 s measured, 48: 13 / 14 s, 96: 71 / 77 s; the Fig. 8(a) sweep 2.2 / 2.9 min. A loaded machine is slower (up to 13 times
-at load 8 on 2 cores, where BLAS threads contend): the estimate tells minutes from days, and the
-limits are set far from the shipped scenes (at most a few minutes each).
+3.2 s measured, 48: 13 / 14 s, 96: 71 / 77 s; the Fig. 8(a) sweep 2.2 / 2.9 min. A loaded
+machine is slower (up to 13 times at load 8 on 2 cores, where BLAS threads contend): the
+estimate tells minutes from days, and the limits are set far from the shipped scenes (at
+most a few minutes each). Lyapunov exponents cost RK4 steps with their tangent
+(T_BENETTIN_EL), continuations a few monodromy matrices per point (T_MONODROMY_EL).
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ from .memory import (  # noqa: F401 (budget.size, budget.memory_limit: the same 
 )
 from .scene import (
     BifurcationAnalysis,
+    ContinuationAnalysis,
     ModesAnalysis,
     ResponseAnalysis,
     Scene,
@@ -110,6 +113,22 @@ T_ADAPTIVE_EL = 1.0e-6
 #: response's second run at dt / 2 twice its run.
 ESTIMATE_MESH = 4.0
 ESTIMATE_HALF_STEP = 2.0
+#: The largest Lyapunov exponent (lyapunov.lyapunov: state and one tangent vector by RK4 at
+#: the stability step, the exact Jacobian): one step per element. Measured on this machine
+#: (process time, 6 to 24 elements): 5.7e-6.
+T_BENETTIN_EL = 5.7e-6
+#: A monodromy matrix (Variational.monodromy: the state and 2 n_free tangent columns by RK4):
+#: one step per element per column. Measured alike (6 to 24 elements): 1.0e-6.
+T_MONODROMY_EL = 1.0e-6
+#: Corrector iterations per point of a continuation (each one monodromy over the period, and
+#: for the limit cycle two period maps for dP/du): about 4-8 on the limit-cycle branch, 3-4 on
+#: the forced one (tests/unit/test_continuation_predictor.py); located bifurcations add a few
+#: points' worth.
+LIMIT_CYCLE_ITERATIONS = 8.0
+FORCED_ITERATIONS = 4.0
+#: Hopf frequency taken for the limit cycle's period when estimating (the L-pipe's is 11.4;
+#: a lower one is a longer period, a dearer monodromy).
+OMEGA_HOPF = 10.0
 
 
 @dataclass(frozen=True)
@@ -222,6 +241,16 @@ class _Mesh:
         per = T_RK4_EL if integrator == "rk4" else T_HHT_EL
         return per * self.elements * self.gauss_points / 5.0
 
+    def benettin(self, duration: float) -> tuple[float, float]:
+        """(seconds, RK4 steps) of a largest Lyapunov exponent over ``duration``."""
+        steps = duration / self.rk4_dt()
+        return steps * T_BENETTIN_EL * self.elements * self.gauss_points / 5.0, steps
+
+    def monodromy(self, period: float) -> float:
+        """Seconds of one monodromy matrix over ``period`` (RK4 at the stability step)."""
+        steps = math.ceil(period / self.rk4_dt())
+        return steps * T_MONODROMY_EL * self.elements * 2 * (self.n - 4) * self.gauss_points / 5
+
     def rk4_dt(self) -> float:
         """defaults.RK4_SAFETY (0.8) of the RK4 limit 2.83 / |lambda|max (docs/model.md row 11)."""
         n_e = 1.0 / self.l_min
@@ -299,11 +328,7 @@ def _analysis_costs(scene: Scene, mesh: _Mesh, names: Sequence[str]) -> list[Cos
                               "one eigen-solution with mode shapes"))
         elif isinstance(a, StabilityAnalysis):
             points = math.floor((a.u_max - a.u_min) / a.u_step) + 2
-            steps = _continuation_steps(a.u_max, a.u_step)  # eigen.stability's continuation
-            bisect = max(0.0, math.log2(max(a.u_step / a.tol, 1.0))) + 1
-            spectra = points + bisect
-            t = ((steps + 2 * bisect) * TANGENTS_PER_STEP * mesh.tangent()
-                 + spectra * mesh.spectrum()) * _second_mesh(num) + 3 * T_PLOT
+            t = _scan(mesh, a.u_min, a.u_max, a.u_step, a.tol) * _second_mesh(num) + 3 * T_PLOT
             out = points * (8.0 * mesh.n + 16.0 * (6 + 4 * mesh.n))  # q, w and the spectra
             costs.append(Cost(name, t, model_mem + DENSE_EIG * mesh.dense, out,
                               f"{field}.u_step", f"{points:.3g} values of u", grows=False))
@@ -324,13 +349,62 @@ def _analysis_costs(scene: Scene, mesh: _Mesh, names: Sequence[str]) -> list[Cos
                     run *= 1.0 + ESTIMATE_HALF_STEP
                 what = (f"{nsteps:.3g} {integrator.upper()} steps of dt {dt:.3g}, "
                         f"{recorded:.3g} recorded")
+            key = f"{field}.t_end"
+            if a.lyapunov:  # the exponent over lyapunov_time (default: the record) by RK4
+                exponent, steps = mesh.benettin(a.lyapunov_time or (a.t_end - a.record_from))
+                what += f"; the Lyapunov exponent, {steps:.3g} RK4 steps with its tangent"
+                if exponent > run and a.lyapunov_time is not None:
+                    key = f"{field}.lyapunov_time"
+                run += exponent
             t = setup + run + 2 * T_PLOT
             out = recorded * SAMPLE_BYTES + 8.0 * SNAPSHOTS * mesh.n
             mem = model_mem + max(DENSE_EIG, DENSE_STEPPING) * mesh.dense
-            costs.append(Cost(name, t, mem, out, f"{field}.t_end", what))
+            costs.append(Cost(name, t, mem, out, key, what))
         elif isinstance(a, BifurcationAnalysis):
             costs.append(_bifurcation_cost(scene, mesh, a, name, model_mem))
+        elif isinstance(a, ContinuationAnalysis):
+            costs.append(_continuation_cost(scene, mesh, a, name, model_mem))
     return costs
+
+
+def _scan(mesh: _Mesh, u_min: float, u_max: float, u_step: float, tol: float) -> float:
+    """Seconds of eigen.stability over u_min..u_max: the static continuation, one spectrum
+    per grid value and the bisection of u_cr to ``tol``."""
+    points = math.floor((u_max - u_min) / u_step) + 2
+    steps = _continuation_steps(u_max, u_step)  # eigen.stability's continuation
+    bisect = max(0.0, math.log2(max(u_step / tol, 1.0))) + 1
+    return ((steps + 2 * bisect) * TANGENTS_PER_STEP * mesh.tangent()
+            + (points + bisect) * mesh.spectrum())
+
+
+def _continuation_cost(scene: Scene, mesh: _Mesh, a: ContinuationAnalysis, name: str,
+                       model_mem: float) -> Cost:
+    """A branch of periodic orbits (continuation.py): per point a few corrector iterations,
+    each a monodromy matrix over the period by RK4 at the stability step. The limit cycle
+    (u): the stability scan to u_max that finds the Hopf point first, the period taken at
+    OMEGA_HOPF; the forced response (omega): the transient first, the period fixed along the
+    branch at its longest, 2 pi / (omega_min / 1.25)."""
+    field = f"analysis.{name}"
+    mem = model_mem + (DENSE_EIG + 4.0) * mesh.dense  # the monodromy and its Newton system
+    if a.parameter == "u":
+        scan = _scan(mesh, 0.0, a.u_max, scene.numerics.u_step, 1e-6)
+        points = a.max_points + len(a.eps)
+        per_point = LIMIT_CYCLE_ITERATIONS * mesh.monodromy(2.0 * math.pi / OMEGA_HOPF)
+        t = scan + points * per_point + 2 * T_PLOT
+        return Cost(name, t, mem, 0.0, f"{field}.max_points",
+                    f"the Hopf point's scan and up to {points} limit cycles, "
+                    f"{LIMIT_CYCLE_ITERATIONS:g} monodromies each")
+    span = abs(a.stop - a.start)
+    points = min(a.max_points, math.ceil(span / a.step) + 1)
+    period = 2.0 * math.pi / (min(a.start, a.stop) / 1.25)
+    branch = points * FORCED_ITERATIONS * mesh.monodromy(period)
+    transient, _ = mesh.benettin(a.transient)  # RK4 steps; the tangent's share left out:
+    transient *= T_RK4_EL / T_BENETTIN_EL  # the plain RK4 run of the transient
+    key = f"{field}.transient" if transient > branch else f"{field}.max_points"
+    return Cost(name, branch + transient + 2 * T_PLOT, mem, 0.0, key,
+                f"{points} forced orbits at up to {math.ceil(period / mesh.rk4_dt())} RK4 "
+                f"steps per period, {FORCED_ITERATIONS:g} monodromies each, after a transient "
+                f"of {a.transient:g}")
 
 
 def _bifurcation_cost(scene: Scene, mesh: _Mesh, a: BifurcationAnalysis, name: str,
@@ -359,14 +433,28 @@ def _bifurcation_cost(scene: Scene, mesh: _Mesh, a: BifurcationAnalysis, name: s
     workers = max(1, min(os.cpu_count() or 1, count))
     per_point = mesh.spectrum() + (TANGENTS_PER_STEP * mesh.tangent() if a.parameter == "u"
                                    else 0.0)
-    t = (count * per_point + steps * mesh.step(num.integrator)) / workers + T_PLOT
+    key = f"analysis.{name}.step"
+    exponents = 0.0
+    if a.lyapunov:  # every value's exponent over lyapunov_time
+        exponents = count * mesh.benettin(a.lyapunov_time)[0]
+        if exponents > steps * mesh.step(num.integrator):
+            key = f"analysis.{name}.lyapunov_time"
+    t = (count * per_point + steps * mesh.step(num.integrator) + exponents) / workers + T_PLOT
     mem = workers * (model_mem + DENSE_EIG * mesh.dense + recorded * SAMPLE_BYTES)
-    return Cost(name, t, mem, count * a.samples * 8.0, f"analysis.{name}.step",
-                f"{count} values of {a.parameter}, {steps:.3g} {num.integrator.upper()} steps "
-                f"on {workers} workers", grows=False)
+    exponent = (f", each value's Lyapunov exponent over {a.lyapunov_time:g}" if a.lyapunov
+                else "")
+    return Cost(name, t, mem, count * a.samples * 8.0, key,
+                f"{count} values of {a.parameter}, {steps:.3g} {num.integrator.upper()} steps"
+                f"{exponent} on {workers} workers", grows=key.endswith(".lyapunov_time"))
 
 
 # --------------------------------------------------------------------------- interface
+
+
+def rk4_step(scene: Scene) -> float:
+    """The RK4 step of the scene's mesh, estimated from the rule of docs/model.md row 11
+    (the dense eigen analysis is not made)."""
+    return _mesh(scene).rk4_dt()
 
 
 def estimate(scene: Scene, analyses: Sequence[str] | None = None) -> Budget:
@@ -432,7 +520,10 @@ def _fix(scene: Scene, names: Sequence[str], key: str, grows: bool, allow_large:
     if key.endswith(".elements"):
         return f"use fewer elements (at most about {max(1, int(ok))} in all, {what})"
     verb = "lower" if grows else "raise"
-    text = f"{verb} {key} from {current:g} to {_round(ok, down=grows):.3g} ({what})"
+    value = f"{_round(ok, down=grows):.3g}"
+    if _is_count(scene, key):  # a whole number: the nearest one that fits
+        value = f"{max(1, math.floor(ok) if grows else math.ceil(ok))}"
+    text = f"{verb} {key} from {current:g} to {value} ({what})"
     if key.endswith(".t_end") and scene.analyses[key.split(".")[1]].record_from > ok:
         text += ", with record_from below it"
     return text
@@ -443,6 +534,15 @@ def _round(value: float, down: bool) -> float:
     unit = 10.0 ** (math.floor(math.log10(value)) - 2)
     return (math.floor if down else math.ceil)(value / unit * (1 + 1e-12 * (-1 if down else 1))) \
         * unit
+
+
+def _is_count(scene: Scene, key: str) -> bool:
+    """True if ``key`` is an analysis's whole-number key (max_points, samples, ...)."""
+    parts = key.split(".")
+    if len(parts) != 3 or parts[0] != "analysis" or parts[1] not in scene.analyses:
+        return False
+    value = getattr(scene.analyses[parts[1]], parts[2], None)
+    return isinstance(value, int) and not isinstance(value, bool)
 
 
 def _key_value(scene: Scene, key: str) -> float | None:
