@@ -139,7 +139,10 @@ def classify(samples: np.ndarray, signal: np.ndarray, dt: float, omega: float | 
         return {"class": "quasi-periodic", "reason": "no recurrence, incommensurate lines "
                 f"{', '.join(f'{f:.4g}' for f, _ in lines[:3])} and a zero largest exponent "
                 f"({exponent.largest:.3g} +- {exponent.half_width[0]:.2g})", **evidence}
-    if sign is None:
+    if sign is None and len(s) < 2 * max_period + 1:
+        hint = (f"{len(s)} samples are too few to test a recurrence up to period {max_period} "
+                f"(that needs {2 * max_period + 1}): record more samples")
+    elif sign is None:
         hint = "compute the largest Lyapunov exponent"
     elif sign == -1:
         hint = ("the exponent is negative but the samples do not recur: run a longer "

@@ -86,7 +86,10 @@ def dominant_frequency(t: np.ndarray, x: np.ndarray) -> float:
 def spectral_lines(x: np.ndarray, dt: float, count: int = 6,
                    floor: float = 1e-3) -> list[tuple[float, float]]:
     """Up to ``count`` dominant lines (frequency in rad / unit time, amplitude) of x, the
-    local maxima of its Hann-windowed amplitude spectrum above ``floor`` of the largest."""
+    local maxima of its Hann-windowed amplitude spectrum above ``floor`` of the largest;
+    none for fewer than 4 samples (no window to speak of)."""
+    if np.asarray(x).size < 4:
+        return []
     omega, spectrum, win = _hann_fft(x, dt)
     X = np.abs(spectrum) * 2 / win.sum()
     if np.asarray(x).size % 2 == 0 and X.size > 2:

@@ -161,7 +161,7 @@ def run(scene: Scene, model: Model, analysis: BifurcationAnalysis, outdir: Path,
     counts = {c: classes.count(c) for c in sorted(set(classes))}
     if progress is not None:
         progress("bifurcation: " + ", ".join(f"{c} {k}" for c, k in counts.items()))
-    error = _sweep_error(scene, model, spec, values, result, classes, progress)
+    error = _sweep_error(scene, model, spec, values, result, info, progress)
     summary = {"parameter": a.parameter, "values": values.tolist(),
                "samples": [s.tolist() for s in samples], "record": a.record,
                "sampling": a.sampling, "checkpoints": os.fspath(folder),
@@ -175,8 +175,9 @@ def run(scene: Scene, model: Model, analysis: BifurcationAnalysis, outdir: Path,
 
 
 def _sweep_error(scene: Scene, model: Model, spec: PointSpec, values: np.ndarray, result,
-                 classes: list[str], progress: Progress | None) -> dict:
-    """Bifurcation ``error``: with numerics.error_estimate the temporal error of the samples
+                 info: list[dict], progress: Progress | None) -> dict:
+    """Bifurcation ``error``. With numerics.tolerance: every value's own estimate
+    (``_tolerance_error``). Else, with numerics.error_estimate, the temporal error of the samples
     at one value, the periodic (or static) one with the fewest steps per forcing period (the
     largest omega; u sweeps: the largest u), by running it at the sweep's step h and at h / 2
     from the same start: max |S(h) - S(h / 2)| 2^p / (2^p - 1), p the integrator's order
@@ -184,13 +185,13 @@ def _sweep_error(scene: Scene, model: Model, spec: PointSpec, values: np.ndarray
     Chaotic and quasi-periodic values are skipped (pointwise errors mean nothing there)."""
     t0 = time.perf_counter()
     a, num = spec.analysis, scene.numerics
+    classes = [i["class"] for i in info]
+    if num.tolerance is not None:
+        return _tolerance_error(t0, values, info, num.tolerance, a.parameter)
     how = [f"samples: {num.integrator}; per value not estimated"]
     if not num.error_estimate:
         return error_entry(how, t0, samples=NOT_ESTIMATED)
-    if num.tolerance is not None:
-        return error_entry(how, t0, samples=f"not estimated: the adaptive integrator meets "
-                            f"numerics.tolerance = {num.tolerance:g} per value (relative)")
-    ok = [i for i, c in enumerate(classes) if c.startswith("period") or c == "static"]
+    ok = [i for i, c in enumerate(classes) if _periodic(c)]
     if not ok:
         return error_entry(how, t0, samples="not estimated: no periodic or static value "
                             "(pointwise errors of chaotic or quasi-periodic samples mean nothing)")
@@ -217,6 +218,49 @@ def _sweep_error(scene: Scene, model: Model, spec: PointSpec, values: np.ndarray
                             "numbers of samples (peaks)", at=float(values[i]))
     err = float(np.abs(runs[0] - runs[1]).max(initial=0.0)) * p / (p - 1.0)
     return error_entry(how, t0, samples=err, at=float(values[i]), dt=h)
+
+
+def _periodic(kind: str) -> bool:
+    """True for the classes whose samples have pointwise errors (periodic and static)."""
+    return kind.startswith("period") or kind == "static"
+
+
+def _tolerance_error(t0: float, values: np.ndarray, info: list[dict], tolerance: float,
+                     parameter: str) -> dict:
+    """A tolerance sweep's ``error``: each value's own estimate (the integrator's two runs,
+    relative to the tip-X range: the largest of its strobe, range and frequency errors),
+    its worst over the periodic and static values and where the tolerance is not met; over
+    the other values the same number is the spread of two runs that part (chaotic or
+    quasi-periodic motion), reported as ``spread``, not as an error. ``samples``: the
+    worst relative estimate times its value's peak-to-peak (absolute, dimensionless length)."""
+    how = ["samples_relative: per value the integrator's estimate from two runs at local "
+           "tolerances atol and atol / r (integrators.integrate), the largest relative error of "
+           "its strobe samples, tip-X range and frequency; the worst over the periodic and "
+           "static values; samples: the same times that value's tip peak-to-peak",
+           "spread: the same number at the other values, where two runs part (no error)"]
+    est = [(float(v), i["class"], (i.get("integrator_error") or {}).get("max"))
+           for v, i in zip(values, info)]
+    p2p = {float(v): i.get("peak_to_peak") for v, i in zip(values, info)}
+    if all(e is None for _, _, e in est):
+        return error_entry(how, t0, samples_relative="not estimated: the checkpoints hold no "
+                           "per-value estimate (delete the checkpoint folder to recompute)")
+    periodic = [(v, e) for v, c, e in est if _periodic(c) and e is not None]
+    other = [(v, e) for v, c, e in est if not _periodic(c) and e is not None]
+    fields: dict = {"tolerance": tolerance}
+    if periodic:
+        v, e = max(periodic, key=lambda p: p[1])
+        fields.update(samples_relative=e, at=v,
+                      samples=e * p2p[v] if p2p[v] is not None else None,
+                      not_met_at=[v for v, e in periodic if e > tolerance])
+        fields["tolerance_met"] = not fields["not_met_at"]
+    else:
+        fields["samples_relative"] = ("not estimated: no periodic or static value (pointwise "
+                                      "errors of chaotic or quasi-periodic samples mean nothing)")
+    if other:
+        fields["spread"] = max(e for _, e in other)
+        fields["spread_at"] = [v for v, _ in other]
+    fields["per_value"] = [{parameter: v, "class": c, "estimate": e} for v, c, e in est]
+    return error_entry(how, t0, **fields)
 
 
 def _point_classes(a: BifurcationAnalysis, info: list[dict]) -> list[dict]:

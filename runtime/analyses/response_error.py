@@ -44,9 +44,15 @@ def response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.nd
     if r.error:
         how.append(f"integrator ({r.integrator}): {r.error.get('how', '')}")
         fields.update({k: v for k, v in r.error.items() if k != "how"})
-        fields["dt_half"] = ("not estimated: the integrator's own estimate (a second run) is "
-                             "the one given")
-        return error_entry(how, t0, **fields)
+        own = "not estimated: the integrator's own estimate (a second run) is the one given"
+        fields["dt_half"] = own
+        if period is None and "strobe" in fields:
+            fields["strobe"] = "none: the motion is not forced (no stroboscopic samples)"
+        for k in ("tip_min", "tip_max"):
+            fields[k] = ("not estimated: the integrator's two runs are compared on the tip-X "
+                         "range, the frequency and the strobe samples (relative errors) only")
+        horizon = f"{own}; where its runs part is not recorded"
+        return error_entry(how, t0, **_pointwise(fields, chaotic, horizon))
     if r.t.size < 4 or n_rec <= 0:
         how.append("not estimated: fewer than 4 samples recorded")
         return error_entry(how, t0, **fields)

@@ -42,6 +42,9 @@ class PointSpec:
     q_eq: np.ndarray | None  # forced sweeps: equilibrium (free coordinates) at the scene's u
 
 
+#: The integrator's relative error estimates kept with each point of a tolerance sweep.
+ERROR_KEYS = ("max", "strobe", "tip_x_range", "frequency")
+
 _WORKER = threading.local()  # one Model per worker thread (and process), by sweep token
 
 
@@ -138,6 +141,8 @@ def point_class(spec: PointSpec, model: Model, samples: np.ndarray, r, c: int) -
     else:
         info = classify_response(model, r.t, r.tip[:, c] - ref, r.y, r.t_final, lyap_time)
     info["source"] = "computed"
+    if r.error:  # a tolerance run's own estimate (relative errors, integrators.integrate)
+        info["integrator_error"] = {k: r.error[k] for k in ERROR_KEYS if k in r.error}
     return info
 
 

@@ -1,0 +1,126 @@
+# SPDX-License-Identifier: MIT
+"""Error entries that never overstate (issue 16): a tolerance sweep reports every value's own
+estimate, not a fixed sentence (G04); a genalpha response says why its tip extremes carry no
+number and labels a chaotic motion's numbers as spreads (G06); a record too short to classify
+says so, without a NumPy warning (G25)."""
+
+from __future__ import annotations
+
+import json
+import os
+import tomllib
+import warnings
+
+import numpy as np
+import pytest
+
+from ancfpipe import cli, scenes
+from ancfpipe.results import run
+from ancfpipe.scene import parse_scene
+from cases import l_geometry
+
+SWEEP = l_geometry(1) + """[parameters]
+beta = 0.5
+Pi0 = 1e4
+u = 5
+[excitation]
+d0 = 0.05
+omega = 45.0
+[numerics]
+integrator = "genalpha"
+tolerance = TOL
+[analysis.bifurcation]
+parameter = "omega"
+start = 45.0
+stop = 80.0
+step = 35.0
+t_transient = 20.0
+samples = 20
+"""
+
+
+def sweep(tolerance: float):
+    text = SWEEP.replace("TOL", repr(tolerance))
+    return run(parse_scene(tomllib.loads(text), "sweep.toml")).bifurcation
+
+
+@pytest.mark.slow
+def test_a_tolerance_sweep_reports_each_values_estimate_honestly():
+    """G04: the coarse L-pipe at omega = 45 (period-2) and 80 (no recurrence) with genalpha at
+    tolerance 1e-3. The entry holds each value's own estimate; the worst periodic one is the
+    error (its absolute form within a factor 3 of the true error against the same sweep at
+    tolerance 1e-5), whether the tolerance is met follows from the numbers, and the other
+    value's estimate is a spread, not an error."""
+    res = sweep(1e-3)
+    err = res.summary["error"]
+    classes = [c["class"] for c in res.summary["classes"]]
+    assert classes[0] == "period-2" and classes[1] != "period-1"
+    assert "meets numerics.tolerance" not in json.dumps(err)
+    per = err["per_value"]
+    assert [p["omega"] for p in per] == [45.0, 80.0]
+    assert err["at"] == 45.0 and err["samples_relative"] == per[0]["estimate"]
+    assert err["tolerance_met"] == (per[0]["estimate"] <= 1e-3)
+    assert err["spread_at"] == [80.0] and err["spread"] == per[1]["estimate"]
+    ref = sweep(1e-5)
+    true = float(np.abs(res.samples[0] - ref.samples[0]).max())
+    assert true / 3 <= err["samples"] <= 3 * true, (err["samples"], true)
+
+
+@pytest.mark.slow
+def test_a_genalpha_response_says_why_and_labels_chaos():
+    """G06: the paper's L-pipe at u = 5, d0 = 0.05, omega = 70.5 (chaotic: a positive largest
+    exponent) by genalpha at tolerance 1e-3: tip_min and tip_max say why they have no number;
+    the strobe's relative error is replaced by what it means, and a note labels tip_x_range
+    and frequency as the spread of two runs."""
+    text = open(scenes.path("fig10c_responses_u5_d005_omega70p5"), encoding="utf-8").read()
+    data = tomllib.loads(text)
+    data["numerics"] = {"integrator": "genalpha", "tolerance": 1e-3}
+    data["analysis"] = {"response": {"t_end": 20.0, "record_from": 10.0,
+                                     "perturb_tip": [0.0, 0.001], "lyapunov": True,
+                                     "lyapunov_time": 10.0}}
+    res = run(parse_scene(data, "chaos.toml")).response
+    assert res.classification["class"] == "chaotic"
+    err = res.error
+    assert err["tip_min"].startswith("not estimated") and err["tip_max"].startswith(
+        "not estimated")
+    assert isinstance(err["strobe"], str) and err["strobe"].startswith("meaningless")
+    assert "spread of two runs" in err["note"]
+    assert err["max"] == max(err["tip_x_range"], err["frequency"])
+
+
+def test_an_unforced_genalpha_response_has_no_strobe_number():
+    """An unforced tolerance run has no stroboscopic samples: ``strobe`` says so (it was 0.0)."""
+    text = open(scenes.path("l_pipe"), encoding="utf-8").read()
+    data = tomllib.loads(text)
+    data["numerics"] = {"integrator": "genalpha", "tolerance": 1e-3}
+    data["analysis"] = {"response": {"t_end": 5.0, "perturb_tip": [0.0, 0.001]}}
+    err = run(parse_scene(data, "u8.toml")).response.error
+    assert err["strobe"].startswith("none: the motion is not forced")
+    assert isinstance(err["tip_x_range"], float) and isinstance(err["frequency"], float)
+
+
+def test_a_reduced_sweep_says_its_record_is_too_short(tmp_path, capsys):
+    """G25: --reduced keeps 2 samples per value: each value is unresolved because 2 samples
+    cannot test a recurrence (not for want of an exponent), and NumPy warns of nothing."""
+    out = tmp_path / "out"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        code = cli.main(["run", os.fspath(scenes.path("fig8a_u5_d0001")), "--reduced",
+                         "--json", "--no-plots", "-q", "-o", os.fspath(out)])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    assert "RuntimeWarning" not in captured.err
+    summary = json.loads(captured.out)
+    for c in summary["analyses"]["bifurcation"]["classes"]:
+        assert c["class"] == "unresolved"
+        assert c["reason"].startswith("2 samples are too few to test a recurrence"), c
+        assert "Lyapunov" not in c["reason"]
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_spectral_lines_of_a_tiny_record_are_none(n):
+    from ancfpipe.spectra import spectral_lines
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert spectral_lines(np.arange(float(n)), 0.1) == []
