@@ -144,7 +144,8 @@ def _branch_error(scene: Scene, model: Model, branch, hopf_tol: float | None,
     how = [f"points: Newton on the RK4 period map ({branch.steps} steps per period) to a "
            f"relative residual of {tol:g}",
            "bifurcation_test: largest |test function| at a located bifurcation"]
-    fields = {"newton_tol": tol, "bifurcation_test": max(located) if located else None,
+    fields = {"newton_tol": tol, "bifurcation_test": (max(located) if located else
+                                                      "none: no bifurcation located on the branch"),
               "steps_per_period": branch.steps}
     if hopf_tol is not None:
         fields["hopf_bracket"] = hopf_tol

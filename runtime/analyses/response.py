@@ -37,8 +37,9 @@ def run(scene: Scene, model: Model, analysis: ResponseAnalysis, outdir: Path,
     number) and the record starts on a multiple of output_every steps, so that the Poincare
     map samples the state once per period exactly. Summary:
     ``window`` [t0, t1] recorded, ``tip_min`` and ``tip_max`` [X, Y] of the tip displacement
-    from the reference tip, ``dominant_omega`` of the tip's X displacement (None for a
-    constant signal) and the step ``dt``.
+    from the reference tip, ``dominant_omega`` of the tip's X displacement (a string saying
+    why for a constant signal or a record too short) and the step ``dt``; an empty record
+    gives strings saying so.
     """
     a = analysis
     q_eq = equilibrium(scene, model, a.u, progress)
@@ -67,16 +68,21 @@ def run(scene: Scene, model: Model, analysis: ResponseAnalysis, outdir: Path,
     if per_period is not None:
         section = on_period(t, h, per_period)
         poincare = np.column_stack([disp[section, 0], r.tip_rate[section, 0]])
-    dominant = None
+    dominant = (f"none: {t.size} samples recorded, a spectrum needs 4 (a longer record, or a "
+                "smaller output_every)")
     if t.size >= 4:
-        dominant = json_float(dominant_frequency(t, disp[:, 0]))
+        dominant = (json_float(dominant_frequency(t, disp[:, 0]))
+                    or "none: the tip's X displacement is constant over the record")
     window = [float(t[0]), float(t[-1])] if t.size else [float(a.record_from)] * 2
     extremes = ([accuracy.tip_extremes(t, disp[:, c], r.tip_rate[:, c]) for c in range(2)]
                 if t.size else None)
+    empty = (f"not recorded: no sample in the record from {a.record_from:g} to t_end = "
+             f"{a.t_end:g} (record_from below t_end by at least dt * output_every = "
+             f"{h * every:.3g})")
     summary = {
         "u": float(a.u), "window": window,
-        "tip_min": [e[0] for e in extremes] if t.size else None,
-        "tip_max": [e[1] for e in extremes] if t.size else None,
+        "tip_min": [e[0] for e in extremes] if t.size else empty,
+        "tip_max": [e[1] for e in extremes] if t.size else empty,
         "dominant_omega": dominant, "dt": h, "steps": r.work["steps"],
         "integrator": r.integrator, "tolerance": scene.numerics.tolerance,
         "work": r.work,

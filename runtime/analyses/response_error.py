@@ -41,6 +41,11 @@ def response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.nd
     how = ["tip_min/tip_max: extrema of the cubic Hermite interpolant of the recorded tip and "
            "its rate; tip_sampling bounds its error, (omega dt_rec)^4 / 384 of the half "
            "range (raw samples: (omega dt_rec)^2 / 8)"]
+    if r.t.size < 4 or n_rec <= 0:
+        how.append("not estimated: fewer than 4 samples recorded")
+        why = f"not estimated: {r.t.size} samples recorded (4 needed)"
+        return error_entry(how, t0, **fields, **{k: why for k in (
+            "tip_min", "tip_max", "tip_x_range", "frequency", "max")})
     if r.error:
         how.append(f"integrator ({r.integrator}): {r.error.get('how', '')}")
         fields.update({k: v for k, v in r.error.items() if k != "how"})
@@ -53,9 +58,6 @@ def response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.nd
                          "range, the frequency and the strobe samples (relative errors) only")
         horizon = f"{own}; where its runs part is not recorded"
         return error_entry(how, t0, **_pointwise(fields, chaotic, horizon))
-    if r.t.size < 4 or n_rec <= 0:
-        how.append("not estimated: fewer than 4 samples recorded")
-        return error_entry(how, t0, **fields)
     cheap = None
     if r.integrator == "rk4" and 2.0 * h > accuracy.RK4_DOUBLING_LIMIT * step.dt_max:
         why = (f"2 dt = {2 * h:.4g} is above {accuracy.RK4_DOUBLING_LIMIT:g} of the RK4 "
@@ -112,25 +114,28 @@ def _quantity_errors(est) -> dict:
             **accuracy.relative_errors(error, value)}
 
 
-def _linearised(integrator: str, omega: float | None, h: float, alpha: float,
+def _linearised(integrator: str, omega: float | str, h: float, alpha: float,
                 t_end: float, forced: bool) -> dict:
     none = ("not estimated: the linearised estimate gives the frequency only (set "
             "numerics.error_estimate = true, or --error-estimate, for dt_half)")
     keys = ("tip_min", "tip_max", "tip_x_range") + (("strobe",) if forced else ())
     out = {k: none for k in keys}
-    if omega is None or not omega > 0:
-        return {**out, "frequency": None, "damping_ratio": None, "phase": None, "max": None}
+    if not isinstance(omega, float) or not omega > 0:
+        why = f"not estimated: no dominant frequency ({omega})"
+        return {**out, "frequency": why, "damping_ratio": why, "phase": why, "max": why}
     rel, zeta = accuracy.linearised_error(integrator, omega, h, alpha)
     return {**out, "frequency": rel, "damping_ratio": zeta, "phase": rel * omega * t_end,
             "max": rel}
 
 
-def _sampling_error(summary: dict, spacing: float) -> float | None:
+def _sampling_error(summary: dict, spacing: float) -> float | str:
     """(omega dt_rec)^4 / 384 of the tip's half range: the bound on the Hermite interpolant's
     error of a sinusoid at dominant_omega sampled every dt_rec."""
     w = summary["dominant_omega"]
-    if w is None or summary["tip_min"] is None:
-        return None
+    if isinstance(summary["tip_min"], str):
+        return "not estimated: no sample recorded"
+    if not isinstance(w, float):
+        return f"not estimated: no dominant frequency ({w})"
     half = 0.5 * max(hi - lo for lo, hi in zip(summary["tip_min"], summary["tip_max"]))
     return (w * spacing) ** 4 / 384.0 * half
 

@@ -88,7 +88,8 @@ def _stability_error(scene: Scene, model: Model, a: StabilityAnalysis, st,
     how = ["newton_residual: achieved max |r| over every equilibrium of the scan",
            "u_cr_bisection: half the bracket width tol of the bisection"]
     fields = newton_fields(st.newton_residual, st.newton_relative)
-    fields["u_cr_bisection"] = 0.5 * a.tol if st.u_cr is not None else None
+    fields["u_cr_bisection"] = (0.5 * a.tol if st.u_cr is not None else
+                                f"none: stable up to u_max = {a.u_max:g} (no u_cr to bracket)")
     if num.error_estimate and st.u_cr is not None:
         if progress is not None:
             progress("stability: error estimate on the refined mesh")

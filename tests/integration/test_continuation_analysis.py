@@ -103,7 +103,8 @@ def test_forced_branch_in_omega_from_a_scene(tmp_path):
     assert s["parameter"] == "omega" and s["stop_reason"] == "omega = 24 reached"
     assert s["bifurcations"] == [] and all(p["stable"] for p in s["points"])
     # without numerics.error_estimate: the points' Newton tolerance, no temporal estimate
-    assert s["error"]["newton_tol"] == 1e-9 and s["error"]["bifurcation_test"] is None
+    assert s["error"]["newton_tol"] == 1e-9 and s["error"]["bifurcation_test"].startswith(
+        "none: no bifurcation located")
     assert s["error"]["amplitude"].startswith("not estimated")
     omega = res.arrays["omega"]
     assert omega[0] == 14.0 and omega[-1] == pytest.approx(24.0, abs=1e-12)
