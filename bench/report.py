@@ -293,9 +293,10 @@ CLAMP_PER = (2, 4, 8, 16, 32)  # 6 .. 96 elements
 
 
 def clamp_section(rep: "Report", quick: bool) -> dict:
-    """The two clamps (docs/model.md row 22) on the L-pipe at Pi0 = 1e4 and 1e2: successive
-    differences |Q(n) - Q(2n)| of the four lowest |w| at u = 0 (relative, max) and the static
-    tip at u = 3 (absolute), and the order log2 of their ratios; no reference needed."""
+    """The two clamps (docs/model.md, "What a clamp holds") on the L-pipe at Pi0 = 1e4 and
+    1e2: successive differences |Q(n) - Q(2n)| of the four lowest |w| at u = 0 (relative, max)
+    and the static tip at u = 3 (absolute), and the order log2 of their ratios; no reference
+    needed."""
     pers = CLAMP_PER[:4] if quick else CLAMP_PER
     out, rows = {}, []
     for Pi0 in (1e4, 1e2):
@@ -358,7 +359,7 @@ reference curvature kappa0 jumps (a straight-arc junction) or where the stretch 
 jumps by about M dkappa / Pi0, while the C1 elements share r' at the node and keep f
 continuous: a boundary layer one element long, and a first-order error whose constant goes as
 1 / Pi0. A physical clamp holds the position and the direction only (`clamped-free-stretch`,
-docs/model.md row 22). Successive differences |Q(n) - Q(2n)| on the L-pipe
+docs/model.md, "What a clamp holds"). Successive differences |Q(n) - Q(2n)| on the L-pipe
 ({', '.join(str(3 * p) for p in pers)} elements; no reference needed) and the order log2 of
 consecutive ratios:
 

@@ -59,5 +59,6 @@ def green_strain(r_p: sp.Matrix, g0: sp.Expr) -> sp.Expr:
 
 
 def signed_curvature(r_p: sp.Matrix, r_pp: sp.Matrix) -> sp.Expr:
-    """kappa = (r' x r'')_z / |r'|^3, signed (A.9 prints |.|, which is wrong: docs/model.md row 2)."""
+    """kappa = (r' x r'')_z / |r'|^3, signed (A.9 prints |.|, which is wrong: docs/model.md,
+    "Signed curvature")."""
     return cross(r_p, r_pp) / metric(r_p) ** sp.Rational(3, 2)

@@ -14,7 +14,8 @@ from V and f_nc what remains (the flow and any dissipation); the runtime compose
 Every density is written in *point quantities* (r', r'', v = S q_dot, r_dot' = S' q_dot,
 a = S q_dd); derivatives with respect to the nodal coordinates follow by the chain rule
 through the shape-function values, which stay symbols (N, dN, ddN) so that one quadrature
-point's integrand is derived once and looped over in C (docs/model.md row 16).
+point's integrand is derived once and looped over in C (docs/model.md,
+"Derivation at one quadrature point").
 """
 
 from __future__ import annotations
@@ -193,9 +194,9 @@ def shapes_to_polynomials(expr):
 def _base_velocity_residue(terms: Terms) -> sp.Matrix:
     """int_0^l (w_b_dot terms of the interior) dx + [w_b_dot terms of the outflow]_0^l.
 
-    The interior terms come from -dT/dq (fluid momentum along the tangent, S'^T: docs/model.md
-    row 6); they integrate exactly to the outflow terms, so a uniform frame velocity does
-    not load the pipe (Galilean invariance). Returns the exact residue (zero).
+    The interior terms come from -dT/dq (fluid momentum along the tangent, S'^T: docs/model.md,
+    "Base-velocity terms"); they integrate exactly to the outflow terms, so a uniform frame
+    velocity does not load the pipe (Galilean invariance). Returns the exact residue (zero).
     """
     interior = terms.inertia_rate - terms.inertia_gradient
     coeff = sp.Matrix([[sp.diff(interior[i], wbd[c]) for c in range(2)] for i in range(8)])

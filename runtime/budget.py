@@ -7,9 +7,10 @@ this machine's RAM (always: it would end in a MemoryError or swapping) or whose 
 TIME_LIMIT (unless ``allow_large``: the CLI's ``--allow-large``), naming the scene key that
 drives the cost, and reports the estimate when the run is long (PROGRESS_AFTER).
 
-The model (docs/model.md rows 10-11): n = 4 (n_el + 1) coordinates; the Model and the statics
-and eigen-solvers use dense n x n matrices (statics: LU, n^3 / 3 flops per Newton iteration;
-stability and modes: the 2n x 2n state matrix's eigenvalues, about 10 (2n)^3 flops); RK4 steps at
+The model (docs/model.md, "Static continuation" and "Stiffness and the RK4 step"): n = 4
+(n_el + 1) coordinates; the Model and the statics and eigen-solvers use dense n x n matrices
+(statics: LU, n^3 / 3 flops per Newton iteration; stability and modes: the 2n x 2n state
+matrix's eigenvalues, about 10 (2n)^3 flops); RK4 steps at
 0.8 of its stability limit 2.83 / |lambda|max with |lambda|max ~ max(9.55 sqrt(Pi0) n_e,
 60 n_e^2), n_e = 1 / (shortest element) (12 elements: 2.0e-4); HHT steps at 2 pi /
 (steps_per_period * max(omega_4, 2 omega)) with omega_4 ~ 121 (the cantilever's 4th mode, 78.8
@@ -223,7 +224,8 @@ class _Mesh:
         return per * self.elements * self.gauss_points / 5.0
 
     def rk4_dt(self) -> float:
-        """defaults.RK4_SAFETY (0.8) of the RK4 limit 2.83 / |lambda|max (docs/model.md row 11)."""
+        """defaults.RK4_SAFETY (0.8) of the RK4 limit 2.83 / |lambda|max (docs/model.md,
+        "Stiffness and the RK4 step")."""
         n_e = 1.0 / self.l_min
         rho = max(9.55 * math.sqrt(self.Pi0) * n_e, 60.0 * n_e**2)
         return D.RK4_SAFETY * 2.83 / rho

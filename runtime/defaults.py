@@ -20,7 +20,7 @@ from dataclasses import dataclass
 GAUSS_POINTS = 5
 #: Relative Newton tolerance of the statics (statics module docstring: max |r| <= tol * s).
 NEWTON_TOL = 1e-10
-#: Largest step in u of the static continuation (docs/model.md row 10).
+#: Largest step in u of the static continuation (docs/model.md, "Static continuation").
 U_STEP = 0.25
 #: Time integrator: "rk4" (the paper's), "hht", "genalpha" or "newmark".
 INTEGRATOR = "rk4"

@@ -306,7 +306,8 @@ def continuation(model: Model, targets: Sequence[float], u_step: float = D.U_STE
     """Follow the equilibrium from (u_start, q_start) through increasing target velocities.
 
     The step in u is at most ``u_step``, halved when Newton fails, and the predictor is the
-    path tangent dq/du = -K^-1 dR/du (docs/model.md row 10: a jump of 1 in u fails near u = 9).
+    path tangent dq/du = -K^-1 dR/du (docs/model.md, "Static continuation": a jump of 1 in u
+    fails near u = 9).
     The model's u is left at the last target. Raises ComputationError if Newton fails at
     u_start, stalls at round-off above ``tol`` (halving cannot help), or the step collapses
     below ``min_step`` (the path has a fold or divergence point there).

@@ -17,7 +17,7 @@ from .geometry import Pipe, _readonly
 #: Local coordinates (0: x, 1: y, 2: tx, 3: ty) fixed by each support kind. "clamped" (the
 #: paper's) holds the whole slope vector, so the stretch |r'| stays 1 at the clamp;
 #: "clamped-free-stretch" holds the slope's direction only (None: the coordinate across the
-#: reference tangent, chosen per node by ``fixed_at``), docs/model.md row 22.
+#: reference tangent, chosen per node by ``fixed_at``), docs/model.md, "What a clamp holds".
 SUPPORT_KINDS = MappingProxyType({
     "clamped": (0, 1, 2, 3),
     "clamped-free-stretch": None,

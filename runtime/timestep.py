@@ -2,9 +2,9 @@
 """The time step: the RK4 stability limit of eq. (5)'s linearisation and the step choice.
 
 The step is checked against the RK4 stability region for every eigenvalue of the linearised
-system at the start state (docs/model.md, "Stiffness": |lambda|max grows with Pi0 and the
-mesh, and RK4 is stable up to about 2.83/|lambda|max); the implicit methods take theirs by
-accuracy from the lowest modes. Time is dimensionless (tau of eq. 4).
+system at the start state (docs/model.md, "Stiffness and the RK4 step": |lambda|max grows
+with Pi0 and the mesh, and RK4 is stable up to about 2.83/|lambda|max); the implicit methods
+take theirs by accuracy from the lowest modes. Time is dimensionless (tau of eq. 4).
 """
 
 from __future__ import annotations

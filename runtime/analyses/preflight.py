@@ -19,7 +19,7 @@ def preflight(scene: Scene, model: Model) -> None:
     (budget.check; the time limit is the CLI's, --allow-large), a stability scan below u = 0
     (the scan continues the statics upwards from 0), a tip perturbation of a held tip, and a
     time step above the RK4 stability limit (checked about the reference state: the limit
-    hardly depends on the state, docs/model.md row 11).
+    hardly depends on the state, docs/model.md, "Stiffness and the RK4 step").
 
     Raises:
         InputError: naming the key.

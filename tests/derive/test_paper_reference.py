@@ -3,7 +3,8 @@
 
 Nothing of ``ancfpipe.derive`` is imported: the shape functions, kinematics, energies and the
 Lagrange terms below are written again from Zhou et al. (2021), Appendix A, with the settled
-fixes of docs/model.md (rows 1, 2, 4-6):
+fixes of docs/model.md, "Bending term of (A.10)", "Signed curvature", "Integration measure",
+"Outflow terms" and "Base-velocity terms":
 
     r = S q + w_b e,  v_P = S q_dot + w_b_dot e                          (A.1, A.2)
     v_F = v_P + U f tau = v_P + U r'/|r0'|                               (A.3, A.4)

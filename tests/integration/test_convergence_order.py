@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: MIT
-"""Where the mesh order drops to one: a jump of the reference curvature (docs/model.md row 22).
+"""Where the mesh order drops to one: a jump of the reference curvature (docs/model.md,
+"What a clamp holds").
 
 The curvature of (A.8) is per current arc length, so the axial force conjugate to the stretch
 f carries the bending moment times kappa; where kappa0 jumps the exact stretch jumps, and the

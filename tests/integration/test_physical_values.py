@@ -388,9 +388,10 @@ def test_mesh_sequence_converges_with_the_observed_order():
 
 @pytest.mark.parametrize("integrator", ["rk4", "hht"])
 def test_straight_cantilever_at_rest_stays_at_rest_under_flow(integrator):
-    """docs/model.md row 8: the clamp fixes the slope at the unit tangent; eliminating it leaves
-    the load K_fc q_c, which balances the flow stiffness on the straight pipe. Started at its
-    static state (straight, below u_cr = 5.59) with zero rates it stays there."""
+    """docs/model.md, "Fixed coordinates": the clamp fixes the slope at the unit tangent;
+    eliminating it leaves the load K_fc q_c, which balances the flow stiffness on the straight
+    pipe. Started at its static state (straight, below u_cr = 5.59) with zero rates it stays
+    there."""
     model = cases.straight_cantilever(0.2)
     model.set(u=4.0)
     q = model.q0[model.free]

@@ -44,8 +44,8 @@ def test_free_end_moves_up_left_then_down_right():
 
 
 def test_continuation_needs_small_steps_and_adapts():
-    """A single jump of 1 in u fails near u = 9..11 (docs/model.md row 10); the adaptive
-    continuation gets there from a coarse requested step by halving."""
+    """A single jump of 1 in u fails near u = 9..11 (docs/model.md, "Static continuation");
+    the adaptive continuation gets there from a coarse requested step by halving."""
     m, path = l_path()
     m.set(u=11.0)
     with pytest.raises(ComputationError, match="Newton did not converge"):
@@ -56,7 +56,7 @@ def test_continuation_needs_small_steps_and_adapts():
 
 def test_straight_cantilever_does_not_deflect_under_flow():
     """The clamp's fixed slope (the unit tangent, not 0) leaves a load that balances the flow
-    terms exactly (docs/model.md row 8): the straight pipe stays straight."""
+    terms exactly (docs/model.md, "Fixed coordinates"): the straight pipe stays straight."""
     m = cases.straight_cantilever(0.2)
     path = statics.continuation(m, [5.0])
     np.testing.assert_allclose(path.q[0], m.q0, atol=1e-12)
@@ -123,7 +123,8 @@ def test_rk4_step_limit_and_refusal():
     m.set(u=5.0)
     q = m.q0[m.free]
     s = timestep.choose_step(m, q)
-    assert s.dt_max == pytest.approx(2.83 / s.rho, rel=0.02)  # docs/model.md row 11
+    # docs/model.md, "Stiffness and the RK4 step"
+    assert s.dt_max == pytest.approx(2.83 / s.rho, rel=0.02)
     assert 2.3e-4 < s.dt_max < 2.7e-4 and "stiff" in s.note
     with pytest.raises(InputError, match="above the RK4 stability limit"):
         timestep.choose_step(m, q, dt=1.05 * s.dt_max)

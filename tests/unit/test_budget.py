@@ -38,8 +38,8 @@ def with_analysis(scene, name, **changes):
 
 @pytest.mark.parametrize("per", [4, 16])
 def test_rk4_step_rule_matches_the_runtime(tmp_path, per):
-    """docs/model.md row 11's |lambda|max rule gives the step timestep.choose_step takes
-    (0.8 of the limit) within 3 %, at 12 and 48 elements."""
+    """The |lambda|max rule of docs/model.md, "Stiffness and the RK4 step" gives the step
+    timestep.choose_step takes (0.8 of the limit) within 3 %, at 12 and 48 elements."""
     scene = l_pipe(tmp_path, per)
     model = scene.model()
     model.set(u=8.0)

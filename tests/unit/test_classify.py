@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: MIT
 """Classification of steady motions: synthetic signals of every class (fast), and the
-paper's L-pipe at u = 5, d0 = 0.05, omega = 35 (period-2, docs/model.md) and 70.5 (slow)."""
+paper's L-pipe at u = 5, d0 = 0.05, omega = 35 (period-2, docs/model.md,
+"Period 2 in Fig. 8(c) and 10(b)") and 70.5 (slow)."""
 
 from __future__ import annotations
 

@@ -57,4 +57,4 @@ def test_rk4_step_limit_is_the_stability_boundary(l_pipe):
     stable = stiff[stiff.real < 0]
     assert np.all(timestep.rk4_amplification(h * stable) <= 1.0 + 1e-12)
     assert np.any(timestep.rk4_amplification(h * (1 + 1e-6) * stable) > 1.0 + 1e-12)
-    assert 2.3e-4 < h < 2.7e-4  # tests/integration/test_runtime.py, docs/model.md row 11
+    assert 2.3e-4 < h < 2.7e-4  # test_runtime.py, docs/model.md, "Stiffness and the RK4 step"
