@@ -20,8 +20,8 @@ def preflight(scene: Scene, model: Model) -> None:
     (budget.check; the time limit is the CLI's, --allow-large), a stability scan below u = 0
     (the scan continues the statics upwards from 0), a tip perturbation of a held tip, and a
     time step above the RK4 stability limit (checked about the reference state: the limit
-    hardly depends on the state, docs/model.md row 11), and a Lyapunov exponent over too
-    short a time (``_exponent_time``).
+    hardly depends on the state, docs/model.md, "Stiffness and the RK4 step"), and a
+    Lyapunov exponent over too short a time (``_exponent_time``).
 
     Raises:
         InputError: naming the key.
