@@ -454,8 +454,8 @@ def _bifurcation_cost(scene: Scene, mesh: _Mesh, a: BifurcationAnalysis, name: s
 
 
 def rk4_step(scene: Scene) -> float:
-    """The RK4 step of the scene's mesh, estimated from the rule of docs/model.md, "Stiffness and the RK4 step"
-    (the dense eigen analysis is not made)."""
+    """The RK4 step of the scene's mesh, estimated by the rule of
+    docs/model.md, "Stiffness and the RK4 step" (no dense eigen analysis is made)."""
     return _mesh(scene).rk4_dt()
 
 
