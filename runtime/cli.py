@@ -12,9 +12,10 @@ how it is written; ``--error-estimate`` makes the expensive error estimates what
 runs reduced.reduce's variant of the scene.
 
 Progress goes to stderr; ``--json`` prints the summary as one JSON object on stdout and
-nothing else (nothing on failure). Exit status: 0 success, 1 computation failure (Newton,
-blow-up), 2 bad input (the scene, an option, a time step above the RK4 limit, an output
-folder that cannot be written), 130 interrupted, each with a one-line message on stderr.
+nothing else; on failure the object is ``{"error": {"kind", "key", "message", "exit"}}``.
+Exit status: 0 success, 1 computation failure (Newton, blow-up), 2 bad input (the scene, an
+option, a time step above the RK4 limit, an output folder that cannot be written), 130
+interrupted, each with a one-line message on stderr.
 
 ``ancfpipe gallery [-o gallery] [--reduced] [--only NAMES]`` runs every shipped scene into
 ``gallery/<name>/`` and writes ``gallery/index.md``; ``ancfpipe scenes`` lists them.
@@ -31,12 +32,11 @@ from dataclasses import replace
 from pathlib import Path
 
 from . import budget, scenes
-from .analyses import ANALYSES, preflight
+from .analyses import ANALYSES, preflight, selected
 from .errors import ComputationError, InputError
 from .folder import check_output_folder, message, run_scene
 from .reduced import reduce
 from .scene import load_scene
-from .scene_types import Scene
 from .version import __version__
 
 EXIT_OK, EXIT_FAILED, EXIT_INPUT = 0, 1, 2
@@ -55,25 +55,26 @@ class _Progress:
                   flush=True)
 
 
-def _selected(scene: Scene, names: str | None) -> list[str]:
-    """Analyses to run, in file order; ``names`` is a comma-separated subset or None."""
-    present = list(scene.analyses)
-    if names is None:
-        return present
-    wanted = [n.strip() for n in names.split(",") if n.strip()]
-    for name in wanted:
-        if name not in ANALYSES:
-            raise InputError("--analyses", f"unknown analysis {name!r}",
-                             f"choose from {', '.join(ANALYSES)}")
-        if name not in present:
-            raise InputError("--analyses", f"the scene has no [analysis.{name}] table",
-                             f"it has: {', '.join(present) or 'none'}", scene.source)
-    return [n for n in present if n in wanted]
+def _names(text: str | None) -> list[str] | None:
+    """--analyses: a comma-separated subset, or None for all."""
+    return None if text is None else [n.strip() for n in text.split(",") if n.strip()]
 
 
-def _fail(err: BaseException, code: int) -> int:
-    kind = "input error" if code == EXIT_INPUT else "computation failed"
-    print(f"ancfpipe: {kind}: {message(err)}", file=sys.stderr, flush=True)
+#: What each exit status is, in the JSON error object of --json.
+KINDS = {EXIT_INPUT: "input", EXIT_FAILED: "computation", 130: "interrupted"}
+
+
+def _fail(err: BaseException, code: int, as_json: bool, text: str | None = None) -> int:
+    """The one-line message on stderr and, under --json, one JSON object on stdout:
+    ``{"error": {"kind", "key", "message", "exit"}}``."""
+    text = text or ("input error: " if code == EXIT_INPUT else "computation failed: ") + \
+        message(err)
+    print(f"ancfpipe: {text}", file=sys.stderr, flush=True)
+    if as_json:
+        error = {"kind": KINDS.get(code, "input"), "key": getattr(err, "field", None),
+                 "message": text, "exit": code}
+        sys.stdout.write(json.dumps({"error": error}) + "\n")
+        sys.stdout.flush()
     return code
 
 
@@ -86,7 +87,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         scene = reduce(scene)
     if args.error_estimate:  # the flag overrides the scene's numerics.error_estimate
         scene = replace(scene, numerics=replace(scene.numerics, error_estimate=True))
-    names = _selected(scene, args.analyses)
+    names = selected(scene, _names(args.analyses), "--analyses")
     outdir = Path(args.output) if args.output else Path("out") / Path(args.scene).stem
     budget.check(scene, args.allow_large, names, _Progress(quiet=args.quiet))
     model = scene.model()
@@ -213,21 +214,20 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``ancfpipe`` command; returns the exit status."""
     args = _parser().parse_args(argv)
+    as_json = bool(getattr(args, "json", False))
     try:
         return args.func(args)
     except InputError as err:
-        return _fail(err, EXIT_INPUT)
+        return _fail(err, EXIT_INPUT, as_json)
     except ComputationError as err:
-        return _fail(err, EXIT_FAILED)
+        return _fail(err, EXIT_FAILED, as_json)
     except OSError as err:  # e.g. a disk that filled up during the run
         name = f" {err.filename}" if getattr(err, "filename", None) else ""
         notes = "".join(f"; {n}" for n in getattr(err, "__notes__", []))
-        print(f"ancfpipe: cannot write{name}: {err.strerror or err}{notes}", file=sys.stderr)
-        return EXIT_INPUT
+        return _fail(err, EXIT_INPUT, as_json, f"cannot write{name}: {err.strerror or err}{notes}")
     except KeyboardInterrupt as err:
         notes = "".join(f"; {n}" for n in getattr(err, "__notes__", []))
-        print(f"ancfpipe: interrupted{notes}", file=sys.stderr)
-        return 130
+        return _fail(err, 130, as_json, f"interrupted{notes}")
 
 
 if __name__ == "__main__":

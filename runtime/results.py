@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .analyses import ANALYSES, preflight
+from .analyses import ANALYSES, preflight, selected
 from .folder import run_scene
 from .scene import load_scene
 from .scene_types import Scene
@@ -181,10 +181,10 @@ def run(scene: Scene, outdir: str | Path | None = None, analyses: Sequence[str] 
     summary.json last); without it nothing is written (plots go to a temporary folder that is
     removed). Raises InputError or ComputationError as the command line's exit codes 2 and 1.
     """
+    names = selected(scene, analyses)
     model = scene.model()
     preflight(scene, model)
     dofmap = model.dofmap
-    names = list(scene.analyses) if analyses is None else list(analyses)
     if outdir is not None:
         folder = Path(outdir)
         summary = run_scene(scene, folder, names, progress, model=model)
@@ -203,6 +203,9 @@ def run(scene: Scene, outdir: str | Path | None = None, analyses: Sequence[str] 
             # (a sweep's checkpoints go with the temporary folder)
             summary, arrays, _pngs = ANALYSES[name](scene, model, scene.analyses[name],
                                                        Path(tmp), progress)
+            if "checkpoints" in summary:  # removed with the temporary folder
+                summary["checkpoints"] = ("not kept: a run without an output folder keeps no "
+                                          "sweep checkpoints (give outdir to keep and resume)")
             out[name] = RESULT_TYPES[name](name, summary,
                                            {k: np.asarray(v) for k, v in arrays.items()},
                                            dofmap)

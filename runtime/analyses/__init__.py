@@ -12,8 +12,10 @@ to be wrong. All quantities are dimensionless (lengths / L, time tau of eq. 4).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
+from ..errors import InputError
+from ..scene_types import Scene
 from . import bifurcation, continuation, modes, response, stability, static
 from .common import Result
 from .preflight import preflight
@@ -28,4 +30,28 @@ ANALYSES: dict[str, Callable[..., Result]] = {
     "continuation": continuation.run,
 }
 
-__all__ = ["ANALYSES", "Result", "preflight"]
+
+
+def selected(scene: Scene, names: Sequence[str] | None, key: str = "analyses") -> list[str]:
+    """The analyses to run, in the scene's file order: all, or ``names`` (each an analysis
+    the scene has). The one check of ``results.run(analyses=...)`` and ``--analyses``.
+
+    Raises:
+        InputError: naming ``key``: an unknown analysis, or one the scene has no table for.
+    """
+    present = list(scene.analyses)
+    if names is None:
+        return present
+    if isinstance(names, str):
+        raise InputError(key, f"is the string {names!r}", "give a list of analysis names")
+    for name in names:
+        if name not in ANALYSES:
+            raise InputError(key, f"unknown analysis {name!r}",
+                             f"choose from {', '.join(ANALYSES)}", scene.source)
+        if name not in present:
+            raise InputError(key, f"the scene has no [analysis.{name}] table",
+                             f"it has: {', '.join(present) or 'none'}", scene.source)
+    return [n for n in present if n in names]
+
+
+__all__ = ["ANALYSES", "Result", "preflight", "selected"]

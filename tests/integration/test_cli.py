@@ -197,7 +197,8 @@ def test_bad_scene_exits_2_with_one_line_naming_the_key(tmp_path, case):
     out = tmp_path / "out"
     proc = run("run", os.fspath(scene), "-o", os.fspath(out), "--json")
     assert proc.returncode == 2, (proc.returncode, proc.stderr)
-    assert proc.stdout == ""
+    error = json.loads(proc.stdout)["error"]  # --json: one object saying what failed
+    assert error["kind"] == "input" and error["exit"] == 2 and key in error["key"]
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1, proc.stderr
     assert "Traceback" not in proc.stderr
@@ -227,7 +228,7 @@ def test_computation_failure_exits_1_and_keeps_a_summary(tmp_path):
     out = tmp_path / "out"
     proc = run("run", os.fspath(scene), "-o", os.fspath(out), "--json")
     assert proc.returncode == 1, proc.stderr
-    assert proc.stdout == ""
+    assert json.loads(proc.stdout)["error"]["kind"] == "computation"
     lines = proc.stderr.strip().splitlines()
     assert "Traceback" not in proc.stderr
     assert lines[-1].startswith("ancfpipe: computation failed:")

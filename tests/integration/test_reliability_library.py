@@ -1,0 +1,88 @@
+# SPDX-License-Identifier: MIT
+"""The library as strict as the command line, and --json in every case (issue 16): an
+unknown analysis is the same InputError through both (G21); a run without an output folder
+names no deleted folder (G24); a failed run under --json prints one JSON error object (G22)."""
+
+from __future__ import annotations
+
+import json
+import os
+import tomllib
+
+import pytest
+
+from ancfpipe import cli
+from ancfpipe.errors import InputError
+from ancfpipe.results import run
+from ancfpipe.scene import parse_scene
+from cases import l_geometry
+
+SCENE = l_geometry(1) + """[parameters]
+beta = 0.5
+Pi0 = 1e4
+u = 5
+[excitation]
+d0 = 0.05
+omega = 20.0
+[analysis.modes]
+count = 2
+[analysis.bifurcation]
+parameter = "omega"
+start = 20.0
+stop = 22.0
+step = 2.0
+t_transient = 2.0
+samples = 2
+"""
+
+
+def scene():
+    return parse_scene(tomllib.loads(SCENE), "case.toml")
+
+
+@pytest.mark.parametrize("names, problem", [
+    (["modez"], "unknown analysis 'modez'; choose from static, modes"),
+    (["static"], "the scene has no [analysis.static] table; it has: modes, bifurcation"),
+    ("modes", "is the string 'modes'; give a list of analysis names"),
+])
+def test_an_unknown_analysis_is_an_input_error_naming_the_argument(names, problem):
+    """G21: scene.run(analyses=["modez"]) raised a bare KeyError."""
+    with pytest.raises(InputError) as info:
+        run(scene(), analyses=names)
+    assert info.value.field == "analyses" and problem in str(info.value)
+
+
+def test_the_command_line_refuses_it_with_the_same_validator(tmp_path, capsys):
+    path = tmp_path / "case.toml"
+    path.write_text(SCENE)
+    code = cli.main(["run", os.fspath(path), "--analyses", "modez", "-q",
+                     "-o", os.fspath(tmp_path / "out")])
+    assert code == 2
+    assert "--analyses: unknown analysis 'modez'; choose from static, modes" in \
+        capsys.readouterr().err
+
+
+def test_a_run_without_a_folder_names_no_deleted_checkpoints():
+    """G24: the sweep's checkpoints went with the temporary folder; the summary says so."""
+    res = run(scene(), analyses=["bifurcation"]).bifurcation
+    assert res.summary["checkpoints"].startswith("not kept: a run without an output folder")
+
+
+@pytest.mark.parametrize("extra, kind, key, code", [
+    ("[analysis.response]\nt_end = 1.0\nperturb_tip = [0.0, 0.001]\ndt = 1.0\n", "input",
+     "analysis.response.dt", 2),
+    ("[analysis.modez]\n", "input", "analysis.modez", 2),
+])
+def test_json_reports_a_failure_as_one_object(tmp_path, capsys, extra, kind, key, code):
+    """G22: under --json a failed run prints one JSON object on stdout, the error's kind, the
+    key it names and the message (stderr keeps the one line), with the exit code as before."""
+    path = tmp_path / "case.toml"
+    path.write_text(l_geometry(1) + "[parameters]\nbeta = 0.5\nPi0 = 1e4\n" + extra)
+    got = cli.main(["run", os.fspath(path), "--json", "-q", "-o", os.fspath(tmp_path / "out")])
+    out, err = capsys.readouterr()
+    assert got == code
+    lines = out.splitlines()
+    assert len(lines) == 1
+    error = json.loads(lines[0])["error"]
+    assert error["kind"] == kind and error["key"] == key and error["exit"] == code
+    assert error["message"] in err and err.count("\n") == 1
