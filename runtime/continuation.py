@@ -78,10 +78,11 @@ class CycleBranch:
     steps: int = 0  # RK4 steps per period of every point's period map
     tol: float = 0.0  # Newton tolerance of every point (relative residual)
     failed: int = 0  # arclength corrector solves that failed (the step then halved)
+    stop_reason: str = ""  # why the branch ends: u_stop reached, or max_points
 
     def to_dict(self) -> dict:
-        """JSON-ready: the Hopf point, the points and the bifurcations."""
-        return {"u_cr": self.u_cr, "omega_cr": self.omega_cr,
+        """JSON-ready: the Hopf point, the points, the bifurcations and the stop reason."""
+        return {"u_cr": self.u_cr, "omega_cr": self.omega_cr, "stop_reason": self.stop_reason,
                 "period_cr": 2 * math.pi / self.omega_cr,
                 "points": [{"u": p.u, "period": p.period, "amplitude": p.amplitude,
                             "stable": p.floquet["stable"],
@@ -159,8 +160,13 @@ def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
     ``u_stop`` or ``max_points``; a step whose Newton fails is halved (down to ds / 16),
     and grows again by 1.5 up to ds after a success; the step that passes u_stop is
     followed by a point at u = u_stop exactly (inserted before it). Steps per period: the
-    RK4 step at the Hopf equilibrium, fixed along the branch.
+    RK4 step at the Hopf equilibrium, fixed along the branch. The branch is followed upwards
+    in u: a ``u_stop`` not above u_cr is refused (InputError naming ``u_stop``).
     """
+    if not u_stop > u_cr:
+        raise InputError("u_stop", f"{u_stop:g} is not above the Hopf point u_cr = {u_cr:.6g}, "
+                         "where the limit cycle's branch starts and from which it is followed "
+                         "upwards in u", f"give u_stop > {u_cr:.6g}")
     n = model.n_free
     q_eq = static_path(model, [u_cr]).q[0][model.free]
     y_eq = np.r_[q_eq, np.zeros(n)]
@@ -227,7 +233,11 @@ def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
                               max_iter)
         branch.points.insert(len(branch.points) - 1, _point(model, X, Phi, steps, its))
         _say(progress, branch.points[-2])
-    model.set(u=float(X_list[-1][-1]))
+    last = float(X_list[-1][-1])
+    branch.stop_reason = (f"u_stop = {u_stop:g} reached" if last >= u_stop else
+                          f"max_points = {max_points} reached at u = {last:.6g}, below "
+                          f"u_stop = {u_stop:g}")
+    model.set(u=last)
     return branch
 
 

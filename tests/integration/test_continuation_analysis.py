@@ -52,6 +52,7 @@ def test_reduced_branch_from_the_hopf_point(tmp_path):
     assert abs(s["hopf"]["T0"] - s["period_cr"]) < 1e-3
     assert s["hopf"]["criticality"] == "supercritical"
     assert np.any(np.abs(res.u - 7.6) < 1e-9) and res.u.max() > 7.6
+    assert s["stop_reason"] == "u_stop = 7.6 reached"
     assert np.all(res.stable) and res.bifurcations == []
     for mu in res.multipliers:
         assert np.abs(mu - 1.0).min() < 1e-6
@@ -135,3 +136,20 @@ def test_forced_branch_needs_an_excitation():
     with pytest.raises(InputError) as info:
         parse_scene(__import__("tomllib").loads(text))
     assert info.value.field == "analysis.continuation.parameter"
+
+
+def test_a_u_stop_below_the_hopf_point_is_refused_before_the_cycles(tmp_path):
+    """G09 (issue 16): u_stop = 5 below u_cr (7.41) gave two cycles above 7.4 and exit 0,
+    saying it followed the cycle "to u = 5"; now the key is named with the bound, before any
+    cycle is shot (limit_cycle_branch refuses it at once)."""
+    from ancfpipe.continuation import limit_cycle_branch
+
+    path = tmp_path / "cont.toml"
+    path.write_text(SCENE.replace("u_stop = 7.6", "u_stop = 5.0"))
+    scene = ancfpipe.load(path)
+    with pytest.raises(InputError) as info:
+        scene.run()
+    assert info.value.field == "analysis.continuation.u_stop"
+    assert "5 is not above the Hopf point u_cr = 7.5" in str(info.value)
+    with pytest.raises(InputError, match="give u_stop > 7.4"):
+        limit_cycle_branch(scene.model(), 7.4, 11.4, u_stop=7.4)

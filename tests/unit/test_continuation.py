@@ -25,8 +25,9 @@ def test_branch_starts_at_the_hopf_point_and_grows_like_sqrt():
     m = Model(paper_l_pipe(4), (Support(0, "clamped"),), Parameters(beta=0.5, Pi0=1e4),
               flow=True)
     st = eigen.stability(m, u_max=8.0, tol=1e-6)
-    branch = limit_cycle_branch(m, st.u_cr, st.omega_cr, eps=(0.2, 0.4), u_stop=0.0)
+    branch = limit_cycle_branch(m, st.u_cr, st.omega_cr, eps=(0.2, 0.4), max_points=2)
     assert len(branch.points) == 2
+    assert branch.stop_reason.startswith("max_points = 2 reached at u = 7.29")
     fit = hopf_fit(branch, 2)
     assert abs(fit["u0"] - st.u_cr) < 1e-3
     assert abs(fit["T0"] - 2 * math.pi / st.omega_cr) < 1e-3
