@@ -31,6 +31,8 @@ from .shooting import UNIT_TOL, floquet
 #: A period map with its derivatives: (y, p) -> (P(y; p), Phi = dP/dy, dP/dp).
 PeriodMap = Callable[[np.ndarray, float], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
+#: A point this close to p_stop (relative to the span or the step) lands on it exactly.
+STOP_TOL = 1e-6
 LOCATE_TOL = 1e-8  # |test function| at a located bifurcation (a multiplier's distance)
 LOCATE_EVALS = 30  # corrector solves at most per located bifurcation
 
@@ -204,7 +206,8 @@ def continue_map(pmap: PeriodMap, y0: np.ndarray, p0: float, p_stop: float, step
     the same for any mesh), steps of at most ``step`` (halved on a
     Newton failure down to ``min_step``, default step / 64; grown by 1.5 after an easy
     point); folds are passed (the tangent turns back in p). Ends when p passes p_stop
-    (the last point then lands on p_stop exactly), leaves ``p_bounds`` (default the
+    (the last point then lands on p_stop exactly, also one that falls within STOP_TOL of it
+    instead of a second point beside it), leaves ``p_bounds`` (default the
     interval p0..p_stop widened by its length on both sides), or after ``max_points``.
     ``amplitude(y, p)``: the branch's measure of each point (default nan). ``restart()``:
     another start state and what it is, tried once if Newton fails from y0.
@@ -286,7 +289,8 @@ def continue_map(pmap: PeriodMap, y0: np.ndarray, p0: float, p_stop: float, step
         for kind in stability_changes(pa.multipliers, pb.multipliers):
             branch.bifurcations.append(_located(kind, solve_at, h, pa, pb, point))
         crossed = (Xb[m] - p_stop) * direction > 0
-        if crossed and (Xa[m] - p_stop) * direction <= 0:
+        near = abs(Xb[m] - p_stop) <= STOP_TOL * max(span, step)  # on p_stop but for round-off
+        if (crossed or near) and (Xa[m] - p_stop) * direction <= 0:
             # land on p_stop: natural parameter from the secant guess
             w = (p_stop - Xa[m]) / (Xb[m] - Xa[m])
             Xs, Phis, _, its = _corrector(pmap, Xa + w * (Xb - Xa),

@@ -109,6 +109,7 @@ def test_forced_branch_in_omega_from_a_scene(tmp_path):
     assert s["error"]["amplitude"].startswith("not estimated")
     omega = res.arrays["omega"]
     assert omega[0] == 14.0 and omega[-1] == pytest.approx(24.0, abs=1e-12)
+    assert np.diff(omega).min() > 1e-3  # G13: no second point a round-off before 24
     m = Model(paper_l_pipe(1), (Support(0, "clamped"),),
               Parameters(u=5.0, beta=0.5, Pi0=1e4, d0=1e-4, omega=14.0), flow=True, base=True)
     q = static_path(m, [5.0]).q[0][m.free]
@@ -153,3 +154,13 @@ def test_a_u_stop_below_the_hopf_point_is_refused_before_the_cycles(tmp_path):
     assert "5 is not above the Hopf point u_cr = 7.5" in str(info.value)
     with pytest.raises(InputError, match="give u_stop > 7.4"):
         limit_cycle_branch(scene.model(), 7.4, 11.4, u_stop=7.4)
+
+
+def test_a_forced_step_beyond_the_range_is_refused(tmp_path):
+    """G12 (issue 16): step = 1e6 on omega 14..24 gave a one-point branch and exit 0."""
+    path = tmp_path / "forced.toml"
+    path.write_text(FORCED.replace("step = 1.0", "step = 1e6"))
+    with pytest.raises(InputError) as info:
+        ancfpipe.load(path).run()
+    assert info.value.field == "analysis.continuation.step"
+    assert "1e+06 is larger than the omega range |stop - start| = 10" in str(info.value)
