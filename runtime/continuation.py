@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .dynamics import simulate
-from .errors import ComputationError, InputError
+from .errors import ComputationError, InputError, param
 from .map_continuation import (
     MapBranch,
     PeriodMap,
@@ -192,7 +192,14 @@ def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
         def amp(X, a=a):
             return e @ (X[:2 * n] - y_eq) - a, np.r_[e, 0.0, 0.0]
 
-        X, Phi, its = _newton(model, guess, steps, amp, tol, max_iter)
+        try:
+            X, Phi, its = _newton(model, guess, steps, amp, tol, max_iter)
+        except ComputationError as err:
+            raise ComputationError(
+                f"no limit cycle found at the amplitude {a:g} along the critical eigenvector "
+                f"(the first cycles of the branch start from the Hopf point's linear mode: "
+                f"{' '.join(str(err).split()[:14])} ...); give smaller, increasing "
+                f"{param('eps')} (0.2, 0.4, 0.6 by default)") from None
         X_list.append(X)
         branch.points.append(_point(model, X, Phi, steps, its))
         _say(progress, branch.points[-1])
@@ -208,9 +215,12 @@ def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
         try:
             X, Phi, its = _newton(model, X_list[-1] + h * t / scale, steps, arclength, tol,
                                   max_iter)
-        except ComputationError:
+        except ComputationError as err:
             if h < ds / 16:
-                raise
+                raise ComputationError(
+                    f"the branch could not be continued from u = {X_list[-1][-1]:.6g} down to "
+                    f"the step ds / 16 = {h:.3g} ({' '.join(str(err).split()[:14])} ...); "
+                    f"give a smaller {param('ds')}") from None
             branch.failed += 1
             h /= 2  # a shorter step: the predictor is closer
             continue

@@ -37,7 +37,9 @@ def _step(scene: Scene, model: Model, q_free: np.ndarray, dt: float | None, fiel
 SCENE_KEYS = {name: f"numerics.{name}" for name in
               ("dt", "integrator", "newton_tol", "u_step", "gauss_points", "hht_alpha",
                "steps_per_period")} | {"perturb_tip": "analysis.response.perturb_tip",
-                                       "u_stop": "analysis.continuation.u_stop"}
+                                       "u_stop": "analysis.continuation.u_stop",
+                                       "eps": "analysis.continuation.eps",
+                                       "ds": "analysis.continuation.ds"}
 
 
 def scene_error(err: InputError, scene: Scene, keys: dict[str, str] | None = None

@@ -164,3 +164,18 @@ def test_a_forced_step_beyond_the_range_is_refused(tmp_path):
         ancfpipe.load(path).run()
     assert info.value.field == "analysis.continuation.step"
     assert "1e+06 is larger than the omega range |stop - start| = 10" in str(info.value)
+
+
+def test_first_cycles_too_large_name_eps(tmp_path):
+    """G11 (issue 16): eps = [5, 10] failed with "blew up ... (a longer transient)", a key the
+    u branch refuses; the failure now names analysis.continuation.eps."""
+    from ancfpipe.errors import ComputationError
+
+    path = tmp_path / "cont.toml"
+    path.write_text(SCENE.replace("eps = [0.2, 0.4]", "eps = [5.0, 10.0]"))
+    with pytest.raises(ComputationError) as info:
+        ancfpipe.load(path).run()
+    text = str(info.value)
+    assert "no limit cycle found at the amplitude 5 along the critical eigenvector" in text
+    assert "give smaller, increasing analysis.continuation.eps" in text
+    assert "transient" not in text.split("...")[-1]
