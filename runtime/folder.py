@@ -10,7 +10,8 @@ What a run writes into DIR:
   ``error_estimate`` (the expensive error estimates made), ``version``, ``analyses`` (name ->
   summary, in run order), ``wall_time`` (s per analysis and ``total``), ``files`` (every
   file of this run, relative to DIR, summary.json included) and ``warnings``
-  (scene.mesh_warnings: a mesh obviously too coarse for what is asked; also progress lines).
+  (``warnings``: a mesh obviously too coarse for what is asked, implausible physical
+  values; also progress lines).
 
 The contract (docs/scenes.md, "Output folder"): DIR is checked before any computation
 (created if missing; a regular file or a folder that cannot be written is refused). A run
@@ -42,6 +43,7 @@ from .errors import ComputationError, InputError
 from .jsonable import plain
 from .scene import mesh_warnings
 from .scene_types import Scene
+from .units import Physical, plausibility
 from .version import __version__
 
 #: Names in the output folder: the summary (written last, naming the files of the run), the
@@ -148,7 +150,7 @@ def _run_staged(scene: Scene, outdir: Path, staging: Path, names: Sequence[str],
                      "scene": scene.source, "reduced": reduced, "plots": plots,
                      "error_estimate": scene.numerics.error_estimate, "version": __version__,
                      "analyses": {}, "wall_time": {}, "files": [],
-                     "warnings": mesh_warnings(scene)}
+                     "warnings": warnings(scene)}
     for warning in summary["warnings"]:
         said(f"warning: {warning}")
     files: list[str] = []  # relative to outdir
@@ -181,6 +183,15 @@ def _run_staged(scene: Scene, outdir: Path, staging: Path, names: Sequence[str],
         summary["wall_time"][name] = time.monotonic() - t0
         said(f"{name}: done in {time.monotonic() - t0:.1f} s")
     return finish()
+
+
+def warnings(scene: Scene) -> list[str]:
+    """The run's warnings: a mesh obviously too coarse (scene.mesh_warnings) and, for a
+    physical scene, dimensionless groups no pipe gives (units.plausibility)."""
+    out = mesh_warnings(scene)
+    if isinstance(scene.parameters, Physical):
+        out += plausibility(scene.parameters, scene.length_scale)
+    return out
 
 
 def _previous_files(outdir: Path) -> list[str]:

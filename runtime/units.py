@@ -150,3 +150,27 @@ def to_dimensionless(phys: Physical, length: float) -> Dimensionless:
         time_scale=time_scale(phys, L),
         length=L,
     )
+
+
+#: Beyond these the dimensionless groups of a physical scene are implausible for a pipe
+#: (flutter of pipes conveying fluid lies at u of order 1 to 20; Pi0 = A L^2 / I below 100
+#: is a pipe whose length is a few diameters, outside a beam model).
+PLAUSIBLE_U = 50.0
+PLAUSIBLE_PI0 = 100.0
+
+
+def plausibility(phys: Physical, length: float) -> list[str]:
+    """Warnings, naming the [physical] keys, for groups far outside what a pipe gives: a huge
+    u (E given in Pa for GPa, U in km/h) or a tiny Pi0 (diameters given in mm as m)."""
+    d = to_dimensionless(phys, length)
+    out = []
+    if abs(d.u) > PLAUSIBLE_U:
+        out.append(f"u = {d.u:.4g} (from physical.U = {phys.U:g} m/s, physical.E = {phys.E:g} "
+                   "Pa and the diameters) is far above the flutter range of pipes (u of order "
+                   "1 to 20): is physical.E in Pa (steel: 2.1e11) and physical.U in m/s?")
+    if d.Pi0 < PLAUSIBLE_PI0:
+        out.append(f"Pi0 = {d.Pi0:.3g} (from physical.d_outer = {phys.d_outer:g} m and "
+                   f"physical.d_inner = {phys.d_inner:g} m on a {length:g} m pipe) is below "
+                   f"{PLAUSIBLE_PI0:g}: a pipe only a few diameters long, outside the beam "
+                   "model; are the diameters in m?")
+    return out

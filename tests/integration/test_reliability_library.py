@@ -86,3 +86,42 @@ def test_json_reports_a_failure_as_one_object(tmp_path, capsys, extra, kind, key
     error = json.loads(lines[0])["error"]
     assert error["kind"] == kind and error["key"] == key and error["exit"] == code
     assert error["message"] in err and err.count("\n") == 1
+
+
+PHYSICAL = l_geometry(2).replace("[parameters]", "") + """[physical]
+E = {E}
+rho_pipe = 7850.0
+rho_fluid = 1000.0
+d_outer = {d_outer}
+d_inner = {d_inner}
+U = 10.0
+[analysis.modes]
+count = 2
+"""
+
+
+def test_implausible_physical_values_are_warned_naming_the_keys(tmp_path, capsys):
+    """G19 (issue 16): E = 210 (Pa typed for GPa) gives u in the thousands and a Newton failure
+    with no hint; diameters of 100 m on a 1 m pipe give Pi0 far below any beam. Each run now
+    warns (progress line and summary.json, the failed run's record too) naming the keys; the
+    steel pipe in m warns of nothing."""
+    def run_cli(**values):
+        text = PHYSICAL
+        for key, value in values.items():
+            text = text.replace("{" + key + "}", repr(value))
+        path = tmp_path / "phys.toml"
+        path.write_text(text)
+        out = tmp_path / "out"
+        code = cli.main(["run", os.fspath(path), "--no-plots", "-o", os.fspath(out)])
+        err = capsys.readouterr().err
+        return code, err, json.loads((out / "summary.json").read_text())["warnings"]
+
+    code, _, warned = run_cli(E=2.1e11, d_outer=0.1, d_inner=0.09)
+    assert code == 0 and warned == []
+    code, err, warned = run_cli(E=210.0, d_outer=0.1, d_inner=0.09)
+    assert code == 1 and "Newton did not converge" in err  # the modes at u = 1340
+    assert len(warned) == 1 and "physical.E = 210 Pa" in warned[0]
+    assert "physical.U = 10 m/s" in warned[0] and f"warning: {warned[0]}" in err
+    code, _, warned = run_cli(E=2.1e11, d_outer=100.0, d_inner=90.0)
+    assert code == 0
+    assert any("physical.d_outer = 100 m" in w and "Pi0 = " in w for w in warned)
