@@ -1,8 +1,16 @@
 # SPDX-License-Identifier: MIT
 """Every numerical default, in one table (dimensionless unless said).
 
-scene.py ([numerics] keys), statics, eigen, dynamics and the analyses take their defaults
-from here; docs/scenes.md (Numerics) documents them once.
+OPTIONS, in the manner of FFCx's options table (ffcx/options.py), has one Option per key of a
+scene's [numerics] table and of every [analysis.*] table: its type, default, range or choices,
+a one-line doc and its unit. The scene parser (scene.py, through table_reader._Table.get)
+takes each key's default, range and valid keys from it; the Numerics dataclass below and the
+analysis specs (scene_types) take their defaults from the constants it is built of, and so do
+the solvers' keyword defaults (statics, eigen, continuation, accuracy, ...). docs/scenes.md
+documents the keys; tests/unit/test_defaults.py fails when its default column, the parser, the
+dataclasses or a solver's signature disagree with the table.
+
+This module imports nothing of ancfpipe (the base layer, docs/architecture.md).
 
 HHT_ALPHA: -0.05. The compiled HHT loop (_core.FirstOrder.hht) has no default of its own and
 always receives this value from dynamics.simulate; -0.05 is what every shipped scene and pinned
@@ -15,9 +23,18 @@ to keep the unresolved axial modes quiet, while damping the resolved bending mot
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
+
+# --------------------------------------------------------------------------- [numerics]
 
 #: Gauss points per element (5 is converged: the mass integrand is degree 6, exact from 4).
 GAUSS_POINTS = 5
+#: Fewest Gauss points per element: the mass matrix integrand S^T S of a straight element is a
+#: polynomial of degree 6 in x, and an n-point Gauss rule is exact to degree 2 n - 1 (A.5).
+#: With 3 points the element mass matrix has rank 6 of 8 (0.4 % off), with 2 rank 4.
+MIN_GAUSS_POINTS = 4
+#: Most Gauss points per element accepted.
+MAX_GAUSS_POINTS = 20
 #: Relative Newton tolerance of the statics (statics module docstring: max |r| <= tol * s).
 NEWTON_TOL = 1e-10
 #: Largest step in u of the static continuation (docs/model.md, "Static continuation").
@@ -31,17 +48,64 @@ INTEGRATORS = ("rk4", "hht", "genalpha", "newmark")
 RHO_INF = 0.9
 #: HHT-alpha numerical damping parameter in [-1/3, 0] (module docstring for the choice).
 HHT_ALPHA = -0.05
-#: HHT steps per period of the fastest resolved motion.
+#: HHT steps per period of the fastest resolved motion, and the range a scene may give.
 STEPS_PER_PERIOD = 40
-#: RK4 step as a fraction of its stability limit when no dt is given.
-RK4_SAFETY = 0.8
-#: Stability scan: the bracket width in u to which u_cr is refined (its grid step is U_STEP).
-STABILITY_TOL = 1e-4
+MIN_STEPS_PER_PERIOD = 8
+MAX_STEPS_PER_PERIOD = 100_000
 #: Make the expensive error estimates (second mesh, half step) by default: no (they double
 #: the cost or more); numerics.error_estimate / ancfpipe run --error-estimate switch them on.
 ERROR_ESTIMATE = False
+
+# --------------------------------------------------------------------------- [analysis.*]
+
+#: [analysis.modes] count: modes reported (the paper's figures show four).
+MODES_COUNT = 4
+#: [analysis.stability] u_min: the scan starts on the static path at u = 0.
+STABILITY_U_MIN = 0.0
+#: Stability scan: the bracket width in u to which u_cr is refined (its grid step is U_STEP).
+STABILITY_TOL = 1e-4
+#: [analysis.response]: recorded from the start, unperturbed, every step kept, no exponent.
+RECORD_FROM = 0.0
+PERTURB_TIP = (0.0, 0.0)
+OUTPUT_EVERY = 1
+LYAPUNOV = False
+#: [analysis.bifurcation]: per swept value 50 samples after a transient of 100 (time), one
+#: forcing period apart (stroboscopic) or within at most 100 of recording (peaks); warm starts;
+#: tip X sampled; an exponent (if asked) averaged over 30.
+SWEEP_PARAMETERS = ("omega", "u")
+SWEEP_SAMPLES = 50
+SWEEP_T_TRANSIENT = 100.0
+SWEEP_PERIODS = 1
+SWEEP_T_RECORD = 100.0
+SAMPLINGS = ("stroboscopic", "peaks")
+WARM_START = True
+RECORDS = ("x", "y")
+RECORD = "x"
+LYAPUNOV_TIME = 30.0
 #: Initial tip displacement of the bifurcation sweeps (the paper's 0.001 along Y, sec. 3.3).
 SWEEP_PERTURBATION = (0.0, 0.001)
+#: [analysis.continuation]: the limit cycle in u (the default) from a scan to 12, followed to
+#: u = 8 in arclength steps of 1, at most 30 points, first cycles at amplitudes 0.2, 0.4, 0.6.
+CONTINUATION_PARAMETERS = ("u", "omega")
+CONTINUATION_PARAMETER = "u"
+CYCLE_U_MAX = 12.0
+CYCLE_U_STOP = 8.0
+CYCLE_DS = 1.0
+CYCLE_MAX_POINTS = 30
+CYCLE_EPS = (0.2, 0.4, 0.6)
+#: ... and the forced branch in omega: at most 200 points, from the equilibrium at rest.
+FORCED_MAX_POINTS = 200
+FORCED_TRANSIENT = 0.0
+
+# --------------------------------------------------------------------------- no scene key
+
+#: RK4 step as a fraction of its stability limit when no dt is given.
+RK4_SAFETY = 0.8
+#: Newton's test in the implicit time steps: max |delta q| <= STEP_NEWTON_TOL (absolute, in q;
+#: the compiled HHT loop and integrators.integrate at a fixed step).
+STEP_NEWTON_TOL = 1e-10
+#: Time between two recorded tip samples of integrators.integrate when not given.
+RECORD_SPACING = 0.01
 
 
 @dataclass(frozen=True)
@@ -77,3 +141,224 @@ class Numerics:
     rho_inf: float = RHO_INF
     tolerance: float | None = None
     error_estimate: bool = ERROR_ESTIMATE
+
+
+# --------------------------------------------------------------------------- the table
+
+
+class _Marker:
+    def __init__(self, name: str):
+        self.name = name
+
+    def __repr__(self) -> str:
+        return self.name
+
+
+#: The default of a key that must be given.
+REQUIRED = _Marker("REQUIRED")
+#: The default of a key that the parser takes from elsewhere in the scene (the scene's u,
+#: numerics.u_step, ...); Option.default_doc says from where.
+FROM_SCENE = _Marker("FROM_SCENE")
+
+#: The value types of a key (table_reader._Table's getters): "numbers" is a number or a
+#: non-empty array of numbers, "pair" an array of two numbers.
+TYPES = ("integer", "number", "numbers", "string", "bool", "pair")
+
+
+@dataclass(frozen=True)
+class Option:
+    """One key of a scene table.
+
+    Attributes:
+        table: The table's key path, "numerics" or "analysis.NAME".
+        key: The key.
+        type: One of TYPES.
+        default: The value a scene without the key gets, REQUIRED or FROM_SCENE.
+        doc: One line: what it sets.
+        unit: Its unit ("" for none or dimensionless).
+        gt, ge, lt, le: The range (numbers and integers): a bound, the name of a key of the
+            same table read before this one, or None.
+        choices: The values a string may take.
+        default_doc: The default in words (docs/scenes.md's default column) where it is not a
+            constant: FROM_SCENE, or None or () standing for an absent value.
+        fix: The advice of a value out of range, if not the generic one ("{key}" placeholders
+            are the values of the keys read before it).
+        when: The setting under which this entry holds, e.g. 'parameter = "omega"' (the keys
+            of [analysis.continuation] differ by parameter); "" for always.
+    """
+
+    table: str
+    key: str
+    type: str
+    default: Any
+    doc: str
+    unit: str = ""
+    gt: float | str | None = None
+    ge: float | str | None = None
+    lt: float | str | None = None
+    le: float | str | None = None
+    choices: tuple[str, ...] | None = None
+    default_doc: str = ""
+    fix: str = ""
+    when: str = ""
+
+    def __post_init__(self):
+        if self.type not in TYPES:
+            raise ValueError(f"{self.table}.{self.key}: unknown type {self.type!r}")
+        if self.type == "integer" and (self.gt is not None or self.lt is not None):
+            raise ValueError(f"{self.table}.{self.key}: an integer's range is ge and le")
+        words = self.default is FROM_SCENE or self.default is None or self.default == ()
+        if words != bool(self.default_doc):
+            raise ValueError(f"{self.table}.{self.key}: default_doc is for FROM_SCENE, None "
+                             "and () defaults, and only for them")
+
+    @property
+    def name(self) -> str:
+        """Its key path, e.g. "analysis.modes.count"."""
+        return f"{self.table}.{self.key}"
+
+
+_U = 'parameter = "u"'
+_OMEGA = 'parameter = "omega"'
+_T = "time"  # dimensionless time tau = t / T0 (docs/scenes.md, Units)
+
+OPTIONS: tuple[Option, ...] = (
+    # [numerics]
+    Option("numerics", "gauss_points", "integer", GAUSS_POINTS, "Gauss points per element",
+           ge=MIN_GAUSS_POINTS, le=MAX_GAUSS_POINTS),
+    Option("numerics", "dt", "number", None, "time step", _T, gt=0.0,
+           default_doc="chosen by the runtime"),
+    Option("numerics", "newton_tol", "number", NEWTON_TOL,
+           "relative Newton tolerance: max |r| <= newton_tol * s", gt=0.0),
+    Option("numerics", "u_step", "number", U_STEP, "flow-velocity step of continuations",
+           gt=0.0),
+    Option("numerics", "integrator", "string", INTEGRATOR, "time integrator",
+           choices=INTEGRATORS),
+    Option("numerics", "hht_alpha", "number", HHT_ALPHA, "HHT numerical damping",
+           ge=-1.0 / 3.0, le=0.0),
+    Option("numerics", "steps_per_period", "integer", STEPS_PER_PERIOD,
+           "implicit steps per period of the fastest resolved motion",
+           ge=MIN_STEPS_PER_PERIOD, le=MAX_STEPS_PER_PERIOD),
+    Option("numerics", "rho_inf", "number", RHO_INF,
+           "generalized-alpha spectral radius at infinity", ge=0.0, le=1.0),
+    Option("numerics", "tolerance", "number", None,
+           "relative error wanted for the response (adaptive steps)", gt=0.0, lt=1.0,
+           default_doc="none (fixed step)",
+           fix="give a relative error such as 1e-3, or leave it out"),
+    Option("numerics", "error_estimate", "bool", ERROR_ESTIMATE,
+           "also make the expensive error estimates"),
+    # [analysis.static]
+    Option("analysis.static", "u", "numbers", FROM_SCENE,
+           "flow velocities at which equilibria are reported", default_doc="the scene's u"),
+    # [analysis.modes]
+    Option("analysis.modes", "u", "number", FROM_SCENE, "flow velocity",
+           default_doc="the scene's u"),
+    Option("analysis.modes", "count", "integer", MODES_COUNT, "number of modes", ge=1),
+    # [analysis.stability]
+    Option("analysis.stability", "u_min", "number", STABILITY_U_MIN, "first flow velocity",
+           ge=0.0, fix="the scan starts from the static path at u = 0; give u_min >= 0"),
+    Option("analysis.stability", "u_max", "number", REQUIRED, "last flow velocity",
+           gt="u_min", fix="give u_max > u_min = {u_min:g}"),
+    Option("analysis.stability", "u_step", "number", FROM_SCENE, "flow-velocity step",
+           gt=0.0, default_doc="`numerics.u_step`"),
+    Option("analysis.stability", "tol", "number", STABILITY_TOL,
+           "tolerance on the critical flow velocity", gt=0.0),
+    # [analysis.response]
+    Option("analysis.response", "t_end", "number", REQUIRED, "end time", _T, gt=0.0),
+    Option("analysis.response", "record_from", "number", RECORD_FROM,
+           "time from which the history is kept", _T, ge=0.0, le="t_end",
+           fix="give 0 <= record_from <= t_end = {t_end:g}"),
+    Option("analysis.response", "perturb_tip", "pair", PERTURB_TIP,
+           "initial tip displacement (dx, dy)", "length"),
+    Option("analysis.response", "u", "number", FROM_SCENE, "flow velocity",
+           default_doc="the scene's u"),
+    Option("analysis.response", "dt", "number", FROM_SCENE, "time step", _T, gt=0.0,
+           default_doc="`numerics.dt`"),
+    Option("analysis.response", "output_every", "integer", OUTPUT_EVERY,
+           "keep every n-th time step", ge=1),
+    Option("analysis.response", "lyapunov", "bool", LYAPUNOV,
+           "also compute the largest Lyapunov exponent"),
+    Option("analysis.response", "lyapunov_time", "number", None,
+           "averaging time of the exponent", _T, gt=0.0,
+           default_doc="the recorded window, `t_end - record_from`"),
+    # [analysis.bifurcation]
+    Option("analysis.bifurcation", "parameter", "string", REQUIRED, "swept parameter",
+           choices=SWEEP_PARAMETERS),
+    Option("analysis.bifurcation", "start", "number", REQUIRED, "first value", gt=0.0,
+           when=_OMEGA),
+    Option("analysis.bifurcation", "start", "number", REQUIRED, "first value", when=_U),
+    Option("analysis.bifurcation", "stop", "number", REQUIRED, "last value, always included",
+           ge="start", fix="give stop >= start = {start:g}"),
+    Option("analysis.bifurcation", "step", "number", REQUIRED, "increment", gt=0.0),
+    Option("analysis.bifurcation", "samples", "integer", SWEEP_SAMPLES,
+           "points kept per value", ge=1),
+    Option("analysis.bifurcation", "t_transient", "number", SWEEP_T_TRANSIENT,
+           "time dropped after every change of the parameter", _T, ge=0.0),
+    Option("analysis.bifurcation", "periods", "integer", SWEEP_PERIODS,
+           "forcing periods between two stroboscopic samples", ge=1),
+    Option("analysis.bifurcation", "t_record", "number", SWEEP_T_RECORD,
+           "longest recording time per value (peak sampling)", _T, gt=0.0),
+    Option("analysis.bifurcation", "sampling", "string", FROM_SCENE, "how a value is sampled",
+           choices=SAMPLINGS,
+           default_doc='`"stroboscopic"` with `[excitation]`, else `"peaks"`'),
+    Option("analysis.bifurcation", "warm_start", "bool", WARM_START,
+           "start every value from the final state of the previous one"),
+    Option("analysis.bifurcation", "record", "string", RECORD, "tip coordinate sampled",
+           choices=RECORDS),
+    Option("analysis.bifurcation", "perturb_tip", "pair", None,
+           "initial tip displacement of a cold start", "length",
+           default_doc="the response's `perturb_tip`, else `[0.0, 0.001]`"),
+    Option("analysis.bifurcation", "lyapunov", "bool", LYAPUNOV,
+           "also compute the largest Lyapunov exponent at every value"),
+    Option("analysis.bifurcation", "lyapunov_time", "number", LYAPUNOV_TIME,
+           "averaging time of the exponent", _T, gt=0.0),
+    Option("analysis.bifurcation", "poincare_at", "numbers", (),
+           "values whose Poincare map is plotted", default_doc="none"),
+    # [analysis.continuation]
+    Option("analysis.continuation", "parameter", "string", CONTINUATION_PARAMETER,
+           "the branch followed: the flutter limit cycle (u) or the forced response (omega)",
+           choices=CONTINUATION_PARAMETERS),
+    Option("analysis.continuation", "u_max", "number", CYCLE_U_MAX,
+           "upper end of the stability scan that finds the Hopf point", gt=0.0, when=_U),
+    Option("analysis.continuation", "u_stop", "number", CYCLE_U_STOP,
+           "the branch is followed until u passes this", gt=0.0, when=_U),
+    Option("analysis.continuation", "ds", "number", CYCLE_DS,
+           "arclength step in the scaled unknowns", gt=0.0, when=_U),
+    Option("analysis.continuation", "max_points", "integer", CYCLE_MAX_POINTS,
+           "most points on the branch (at least len(eps))", ge=2, when=_U),
+    Option("analysis.continuation", "eps", "numbers", CYCLE_EPS,
+           "amplitudes of the first cycles along the critical eigenvector", when=_U),
+    Option("analysis.continuation", "start", "number", REQUIRED, "first omega", gt=0.0,
+           when=_OMEGA),
+    Option("analysis.continuation", "stop", "number", REQUIRED,
+           "the branch is followed until omega passes this", gt=0.0, when=_OMEGA,
+           fix="give stop > 0, different from start"),
+    Option("analysis.continuation", "step", "number", REQUIRED, "largest arclength step",
+           gt=0.0, when=_OMEGA),
+    Option("analysis.continuation", "max_points", "integer", FORCED_MAX_POINTS,
+           "most points on the branch", ge=2, when=_OMEGA),
+    Option("analysis.continuation", "transient", "number", FORCED_TRANSIENT,
+           "time run from the equilibrium before the first shooting", _T, ge=0.0,
+           when=_OMEGA),
+)
+
+_BY_NAME = {(o.table, o.key, o.when): o for o in OPTIONS}
+if len(_BY_NAME) != len(OPTIONS):
+    raise ValueError("an Option is given twice")
+
+#: The tables of OPTIONS, in order.
+TABLES: tuple[str, ...] = tuple(dict.fromkeys(o.table for o in OPTIONS))
+
+
+def option(table: str, key: str, when: str = "") -> Option:
+    """The entry of ``key`` in ``table`` under the setting ``when`` (else the one that holds
+    always). Raises KeyError if the table has no such key."""
+    found = _BY_NAME.get((table, key, when)) or _BY_NAME.get((table, key, ""))
+    if found is None:
+        raise KeyError(f"{table}.{key}" + (f" ({when})" if when else ""))
+    return found
+
+
+def keys(table: str) -> tuple[str, ...]:
+    """The keys of ``table``, in the table's order, each once."""
+    return tuple(dict.fromkeys(o.key for o in OPTIONS if o.table == table))

@@ -46,12 +46,9 @@ from .units import Physical, velocity_to_u
 LENGTH_TOL = 1e-6
 #: Largest number of parameter values a bifurcation sweep may have.
 MAX_SWEEP_POINTS = 100_000
-#: Fewest Gauss points per element: the mass matrix integrand S^T S of a straight element is a
-#: polynomial of degree 6 in x, and an n-point Gauss rule is exact to degree 2 n - 1 (A.5).
-#: With 3 points the element mass matrix has rank 6 of 8 (0.4 % off), with 2 rank 4.
-MIN_GAUSS_POINTS = 4
-#: Most Gauss points per element accepted.
-MAX_GAUSS_POINTS = 20
+#: Fewest and most Gauss points per element (defaults.MIN_GAUSS_POINTS: why 4).
+MIN_GAUSS_POINTS = D.MIN_GAUSS_POINTS
+MAX_GAUSS_POINTS = D.MAX_GAUSS_POINTS
 
 _TOP_KEYS = ("title", "description", "geometry", "supports", "parameters", "physical",
              "excitation", "analysis", "numerics")
@@ -138,32 +135,19 @@ def _parameters(top: _Table) -> ParametersTable | Physical:
 
 
 def _numerics(top: _Table) -> Numerics:
-    t = top.table("numerics", ("gauss_points", "dt", "newton_tol", "u_step", "integrator",
-                               "hht_alpha", "steps_per_period", "rho_inf", "tolerance",
-                               "error_estimate"))
+    t = top.table("numerics", D.keys("numerics"))
     if t is None:
         return Numerics()
-    gauss_points = t.integer("gauss_points", D.GAUSS_POINTS)
+    gauss_points = t.get("gauss_points", ranged=False)
     if not MIN_GAUSS_POINTS <= gauss_points <= MAX_GAUSS_POINTS:
         why = (": fewer points do not integrate the element's mass matrix exactly (S^T S is of "
                "degree 6, an n-point Gauss rule is exact to degree 2 n - 1) and leave it singular"
                if gauss_points < MIN_GAUSS_POINTS else "")
         raise t.error("gauss_points", f"must be in {MIN_GAUSS_POINTS}..{MAX_GAUSS_POINTS}, got "
                       f"{gauss_points}{why}", f"give gauss_points in {MIN_GAUSS_POINTS}.."
-                      f"{MAX_GAUSS_POINTS} (the default is 5)")
-    numerics = Numerics(
-        gauss_points=gauss_points,
-        dt=t.number("dt", None, gt=0.0),
-        newton_tol=t.number("newton_tol", D.NEWTON_TOL, gt=0.0),
-        u_step=t.number("u_step", D.U_STEP, gt=0.0),
-        integrator=t.string("integrator", D.INTEGRATOR, choices=D.INTEGRATORS),
-        hht_alpha=t.number("hht_alpha", D.HHT_ALPHA, ge=-1.0 / 3.0, le=0.0),
-        steps_per_period=t.integer("steps_per_period", D.STEPS_PER_PERIOD, ge=8, le=100000),
-        rho_inf=t.number("rho_inf", D.RHO_INF, ge=0.0, le=1.0),
-        tolerance=t.number("tolerance", None, gt=0.0, lt=1.0,
-                           fix="give a relative error such as 1e-3, or leave it out"),
-        error_estimate=t.boolean("error_estimate", D.ERROR_ESTIMATE),
-    )
+                      f"{MAX_GAUSS_POINTS} (the default is {D.GAUSS_POINTS})")
+    numerics = Numerics(gauss_points=gauss_points, **{
+        key: t.get(key) for key in D.keys("numerics") if key != "gauss_points"})
     if numerics.tolerance is not None:
         _check_tolerance(t, numerics)
     return numerics
@@ -228,70 +212,56 @@ def _excitation(top: _Table) -> Excitation | None:
 
 
 def _static(t: _Table, ctx: dict) -> StaticAnalysis:
-    return StaticAnalysis(t.numbers("u", (ctx["u"],)))
+    return StaticAnalysis(t.get("u", (ctx["u"],)))
 
 
 def _modes(t: _Table, ctx: dict) -> ModesAnalysis:
-    count = t.integer("count", 4, ge=1)
+    count = t.get("count")
     if count > ctx["n_free"]:
         raise t.error("count", f"{count} modes requested but the model has {ctx['n_free']} free "
                       "coordinates", f"give count <= {ctx['n_free']} or use more elements")
-    return ModesAnalysis(t.number("u", ctx["u"]), count)
+    return ModesAnalysis(t.get("u", ctx["u"]), count)
 
 
 def _stability(t: _Table, ctx: dict) -> StabilityAnalysis:
-    u_min = t.number("u_min", 0.0, ge=0.0,
-                     fix="the scan starts from the static path at u = 0; give u_min >= 0")
-    u_max = t.number("u_max", gt=u_min, fix=f"give u_max > u_min = {u_min:g}")
-    return StabilityAnalysis(u_min, u_max, t.number("u_step", ctx["numerics"].u_step, gt=0.0),
-                             t.number("tol", D.STABILITY_TOL, gt=0.0))
+    return StabilityAnalysis(t.get("u_min"), t.get("u_max"),
+                             t.get("u_step", ctx["numerics"].u_step), t.get("tol"))
 
 
 def _response(t: _Table, ctx: dict) -> ResponseAnalysis:
-    t_end = t.number("t_end", gt=0.0)
-    record_from = t.number("record_from", 0.0, ge=0.0, le=t_end,
-                           fix=f"give 0 <= record_from <= t_end = {t_end:g}")
     return ResponseAnalysis(
-        t_end=t_end,
-        record_from=record_from,
-        perturb_tip=t.pair("perturb_tip", (0.0, 0.0)),
-        u=t.number("u", ctx["u"]),
-        dt=t.number("dt", ctx["numerics"].dt, gt=0.0),
-        output_every=t.integer("output_every", 1, ge=1),
-        lyapunov=t.boolean("lyapunov", False),
-        lyapunov_time=t.number("lyapunov_time", None, gt=0.0),
+        t_end=t.get("t_end"),
+        record_from=t.get("record_from"),
+        perturb_tip=t.get("perturb_tip"),
+        u=t.get("u", ctx["u"]),
+        dt=t.get("dt", ctx["numerics"].dt),
+        output_every=t.get("output_every"),
+        lyapunov=t.get("lyapunov"),
+        lyapunov_time=t.get("lyapunov_time"),
     )
 
 
 def _bifurcation(t: _Table, ctx: dict) -> BifurcationAnalysis:
-    parameter = t.string("parameter", choices=("omega", "u"))
+    parameter = t.get("parameter")
     forced = ctx["excitation"] is not None
     if parameter == "omega" and not forced:
         raise t.error("parameter", "sweeping omega needs an [excitation] table",
                       "add [excitation] with d0, omega and direction")
-    start = t.number("start", gt=0.0 if parameter == "omega" else None)
-    stop = t.number("stop", ge=start, fix=f"give stop >= start = {start:g}")
-    step = t.number("step", gt=0.0)
+    start = t.get("start", when=f'parameter = "{parameter}"')
+    stop, step = t.get("stop"), t.get("step")
     if _sweep_count(start, stop, step) > MAX_SWEEP_POINTS:
         raise t.error("step", f"gives {_sweep_count(start, stop, step)} parameter values",
                       f"use a step that gives at most {MAX_SWEEP_POINTS} values")
-    sampling = t.string("sampling", "stroboscopic" if forced else "peaks",
-                        ("stroboscopic", "peaks"))
+    sampling = t.get("sampling", "stroboscopic" if forced else "peaks")
     if sampling == "stroboscopic" and not forced:
         raise t.error("sampling", "stroboscopic sampling needs a forcing period",
                       "add an [excitation] table or use sampling = \"peaks\"")
     return BifurcationAnalysis(
         parameter=parameter, start=start, stop=stop, step=step,
-        samples=t.integer("samples", 50, ge=1),
-        t_transient=t.number("t_transient", 100.0, ge=0.0),
-        periods=t.integer("periods", 1, ge=1),
-        t_record=t.number("t_record", 100.0, gt=0.0),
+        **{key: t.get(key) for key in ("samples", "t_transient", "periods", "t_record")},
         sampling=sampling,
-        warm_start=t.boolean("warm_start", True),
-        record=t.string("record", "x", ("x", "y")),
-        perturb_tip=t.pair("perturb_tip", None),
-        lyapunov=t.boolean("lyapunov", False),
-        lyapunov_time=t.number("lyapunov_time", 30.0, gt=0.0),
+        **{key: t.get(key) for key in ("warm_start", "record", "perturb_tip", "lyapunov",
+                                       "lyapunov_time")},
         poincare_at=_sweep_values_at(t, "poincare_at", start, stop, sampling),
     )
 
@@ -299,7 +269,7 @@ def _bifurcation(t: _Table, ctx: dict) -> BifurcationAnalysis:
 def _sweep_values_at(t: _Table, key: str, start: float, stop: float,
                      sampling: str) -> tuple[float, ...]:
     """Parameter values within [start, stop] (each plotted at the nearest swept value)."""
-    values = t.numbers(key, ())
+    values = t.get(key)
     bad = [v for v in values if not start <= v <= stop]
     if bad:
         raise t.error(key, f"{bad[0]:g} is outside the sweep {start:g} .. {stop:g}",
@@ -315,7 +285,8 @@ _OMEGA_KEYS = ("start", "stop", "step", "transient")
 
 
 def _continuation(t: _Table, ctx: dict) -> ContinuationAnalysis:
-    parameter = t.string("parameter", "u", ("u", "omega"))
+    parameter = t.get("parameter")
+    when = f'parameter = "{parameter}"'
     forced = ctx["excitation"] is not None
     other = _OMEGA_KEYS if parameter == "u" else _U_KEYS
     wrong = next((k for k in other if t.has(k)), None)
@@ -327,40 +298,36 @@ def _continuation(t: _Table, ctx: dict) -> ContinuationAnalysis:
         if not forced:
             raise t.error("parameter", "continuing the forced response in omega needs an "
                           "[excitation] table", "add [excitation] with d0, omega and direction")
-        start = t.number("start", gt=0.0)
-        stop = t.number("stop", gt=0.0, fix="give stop > 0, different from start")
+        start, stop = t.get("start", when=when), t.get("stop", when=when)
         if stop == start:
             raise t.error("stop", f"equals start = {start:g}", "give stop != start")
-        step = t.number("step", gt=0.0)
+        step = t.get("step", when=when)
         return ContinuationAnalysis(u_max=0.0, u_stop=0.0, ds=0.0,
-                                    max_points=t.integer("max_points", 200, ge=2), eps=(),
+                                    max_points=t.get("max_points", when=when), eps=(),
                                     parameter="omega", start=start, stop=stop, step=step,
-                                    transient=t.number("transient", 0.0, ge=0.0))
+                                    transient=t.get("transient", when=when))
     if forced:
         raise t.error("u_stop", "the limit-cycle continuation is of the unforced pipe",
                       "remove [excitation] from this scene, or set parameter = \"omega\" "
                       "to continue the forced response")
-    u_max = t.number("u_max", 12.0, gt=0.0)
-    eps = t.numbers("eps", (0.2, 0.4, 0.6))
+    u_max = t.get("u_max", when=when)
+    eps = t.get("eps", when=when)
     if len(eps) < 2 or any(not e > 0 for e in eps):
         raise t.error("eps", f"needs at least two amplitudes > 0, got {list(eps)}",
-                      "give e.g. eps = [0.2, 0.4, 0.6]")
-    return ContinuationAnalysis(u_max=u_max, u_stop=t.number("u_stop", 8.0, gt=0.0),
-                                ds=t.number("ds", 1.0, gt=0.0),
-                                max_points=t.integer("max_points", 30, ge=len(eps)), eps=eps)
+                      f"give e.g. eps = {list(D.CYCLE_EPS)}")
+    return ContinuationAnalysis(u_max=u_max, u_stop=t.get("u_stop", when=when),
+                                ds=t.get("ds", when=when),
+                                max_points=t.get("max_points", when=when, ge=len(eps)),
+                                eps=eps)
 
 
-_ANALYSIS_KEYS = {
-    "static": (("u",), _static),
-    "modes": (("u", "count"), _modes),
-    "stability": (("u_min", "u_max", "u_step", "tol"), _stability),
-    "response": (("t_end", "record_from", "perturb_tip", "u", "dt", "output_every", "lyapunov",
-                  "lyapunov_time"), _response),
-    "bifurcation": (("parameter", "start", "stop", "step", "samples", "t_transient", "periods",
-                     "t_record", "sampling", "warm_start", "record", "perturb_tip", "lyapunov",
-                     "lyapunov_time", "poincare_at"),
-                    _bifurcation),
-    "continuation": (("parameter", "max_points") + _U_KEYS + _OMEGA_KEYS, _continuation),
+_PARSERS = {
+    "static": _static,
+    "modes": _modes,
+    "stability": _stability,
+    "response": _response,
+    "bifurcation": _bifurcation,
+    "continuation": _continuation,
 }
 
 
@@ -369,8 +336,8 @@ def _analyses(top: _Table, ctx: dict) -> Mapping[str, Analysis]:
     result: dict[str, Analysis] = {}
     if t is not None:
         for name in t.data:
-            keys, parse = _ANALYSIS_KEYS[name]
-            result[name] = parse(t.table(name, keys), ctx)
+            parse = _PARSERS[name]
+            result[name] = parse(t.table(name, D.keys(f"analysis.{name}")), ctx)
     return MappingProxyType(result)
 
 

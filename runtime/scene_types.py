@@ -8,11 +8,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import KW_ONLY, dataclass
 from typing import Union
 
 import numpy as np
 
+from . import defaults as D
 from .defaults import Numerics
 from .geometry import Pipe, Segment, unit_vector
 from .memory import memory_guard
@@ -143,17 +144,21 @@ class ModesAnalysis:
     """Eigenfrequencies and mode shapes about the equilibrium at ``u``."""
 
     u: float
-    count: int
+    count: int = D.MODES_COUNT
 
 
 @dataclass(frozen=True)
 class StabilityAnalysis:
-    """Eigenvalue tracking over u_min..u_max in steps u_step; critical u refined to ``tol``."""
+    """Eigenvalue tracking over u_min..u_max in steps u_step; critical u refined to ``tol``.
+
+    u_min (defaults.STABILITY_U_MIN in a scene) has no default here: u_max, required,
+    follows it; u_step's is the scene's numerics.u_step.
+    """
 
     u_min: float
     u_max: float
     u_step: float
-    tol: float
+    tol: float = D.STABILITY_TOL
 
 
 @dataclass(frozen=True)
@@ -169,6 +174,9 @@ class ResponseAnalysis:
         output_every: Keep every n-th step.
         lyapunov: Compute the largest Lyapunov exponent for the classification.
         lyapunov_time: Its averaging time (None: the recorded window t_end - record_from).
+
+    record_from and perturb_tip (defaults.RECORD_FROM, PERTURB_TIP in a scene) have no
+    default here: u, the scene's, follows them.
     """
 
     t_end: float
@@ -176,8 +184,8 @@ class ResponseAnalysis:
     perturb_tip: tuple[float, float]
     u: float
     dt: float | None
-    output_every: int
-    lyapunov: bool = False
+    output_every: int = D.OUTPUT_EVERY
+    lyapunov: bool = D.LYAPUNOV
     lyapunov_time: float | None = None
 
 
@@ -202,22 +210,26 @@ class BifurcationAnalysis:
         lyapunov: Also compute the largest Lyapunov exponent at every value (classify).
         lyapunov_time: Its averaging time (dimensionless).
         poincare_at: Values whose Poincare map (tip X vs X rate at the strobe) is plotted.
+
+    The fields after ``step`` are keyword-only (``sampling``, whose default depends on the
+    scene's excitation, has none).
     """
 
     parameter: str
     start: float
     stop: float
     step: float
-    samples: int
-    t_transient: float
-    periods: int
-    t_record: float
+    _: KW_ONLY
+    samples: int = D.SWEEP_SAMPLES
+    t_transient: float = D.SWEEP_T_TRANSIENT
+    periods: int = D.SWEEP_PERIODS
+    t_record: float = D.SWEEP_T_RECORD
     sampling: str
-    warm_start: bool
-    record: str
+    warm_start: bool = D.WARM_START
+    record: str = D.RECORD
     perturb_tip: tuple[float, float] | None = None
-    lyapunov: bool = False
-    lyapunov_time: float = 30.0
+    lyapunov: bool = D.LYAPUNOV
+    lyapunov_time: float = D.LYAPUNOV_TIME
     poincare_at: tuple[float, ...] = ()
 
     def values(self) -> np.ndarray:
@@ -248,16 +260,16 @@ class ContinuationAnalysis:
         transient: time run from the equilibrium before the first shooting (omega only).
     """
 
-    u_max: float
-    u_stop: float
-    ds: float
-    max_points: int
-    eps: tuple[float, ...]
-    parameter: str = "u"
+    u_max: float = D.CYCLE_U_MAX
+    u_stop: float = D.CYCLE_U_STOP
+    ds: float = D.CYCLE_DS
+    max_points: int = D.CYCLE_MAX_POINTS
+    eps: tuple[float, ...] = D.CYCLE_EPS
+    parameter: str = D.CONTINUATION_PARAMETER
     start: float | None = None
     stop: float | None = None
     step: float | None = None
-    transient: float = 0.0
+    transient: float = D.FORCED_TRANSIENT
 
 
 Analysis = Union[StaticAnalysis, ModesAnalysis, StabilityAnalysis, ResponseAnalysis,

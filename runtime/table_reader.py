@@ -8,9 +8,12 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from . import defaults as D
 from .errors import InputError
 
 _MISSING = object()
+_TABLES = object()  # Table.get: the default is the defaults table's
+_BOUNDS = ("gt", "ge", "lt", "le")
 
 
 def _describe(value: object) -> str:
@@ -62,6 +65,7 @@ class _Table:
             raise InputError(path or "scene", f"must be a table, got {_describe(data)}", fix,
                              source)
         self.data = data
+        self.read: dict[str, Any] = {}  # the values get has returned, by key
         for key in data:
             if key not in allowed:
                 raise self.error(key, f"unknown key {key!r}{_suggest(key, allowed)}",
@@ -118,6 +122,51 @@ class _Table:
             bounds = f">= {ge}" if le is None else f"in {ge}..{le}"
             raise self.error(key, f"must be an integer {bounds}, got {value}",
                              f"give an integer {bounds}")
+        return value
+
+    def get(self, key: str, default: Any = _TABLES, *, when: str = "", ranged: bool = True,
+            **narrow) -> Any:
+        """The value at ``key`` as defaults.OPTIONS declares it for this table (its path):
+        type, default, range or choices and fix.
+
+        A FROM_SCENE default is the caller's ``default`` (the scene's u, numerics.dt, ...);
+        no other default may be given. ``when`` selects the entry of a setting (e.g.
+        'parameter = "omega"'). ``narrow`` tightens a bound with what the table cannot say
+        (max_points >= len(eps)); it never widens one. With ``ranged`` False the range is not
+        checked (the caller checks it, with its own message).
+        """
+        opt = D.option(self.path, key, when)
+        if opt.default is D.FROM_SCENE:
+            if default is _TABLES:
+                raise TypeError(f"{opt.name}: its default is from the scene; pass it")
+        elif default is not _TABLES:
+            raise TypeError(f"{opt.name}: its default is the table's ({opt.default!r})")
+        else:
+            default = _MISSING if opt.default is D.REQUIRED else opt.default
+        bounds = {}
+        for b in _BOUNDS:
+            value = getattr(opt, b)
+            bounds[b] = self.read[value] if isinstance(value, str) else value
+        for b, value in narrow.items():
+            old = bounds[b]
+            if old is not None and (value < old if b in ("gt", "ge") else value > old):
+                raise ValueError(f"{opt.name}: {b}={value!r} widens the table's {old!r}")
+            bounds[b] = value
+        if not ranged:
+            bounds = dict.fromkeys(_BOUNDS)
+        if opt.type == "number":
+            value = self.number(key, default, fix=opt.fix.format(**self.read), **bounds)
+        elif opt.type == "integer":
+            value = self.integer(key, default, ge=bounds["ge"], le=bounds["le"])
+        elif opt.type == "string":
+            value = self.string(key, default, opt.choices)
+        elif opt.type == "bool":
+            value = self.boolean(key, default)
+        elif opt.type == "pair":
+            value = self.pair(key, default)
+        else:
+            value = self.numbers(key, default)
+        self.read[key] = value
         return value
 
     def string(self, key: str, default: Any = _MISSING, choices: Sequence[str] | None = None,
