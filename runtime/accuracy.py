@@ -22,6 +22,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from . import defaults as D
 from .dynamics import simulate
 from .eigen import spectrum, stability, track
 from .errors import ComputationError
@@ -160,7 +161,8 @@ class StaticEstimate:
     q: np.ndarray = field(repr=False)
 
 
-def static_estimate(model: Model, u: Sequence[float], u_step: float = 0.25, tol: float = 1e-10,
+def static_estimate(model: Model, u: Sequence[float], u_step: float = D.U_STEP,
+                    tol: float = D.NEWTON_TOL,
                     order: float = SPATIAL_ORDER, factor: int = 2) -> StaticEstimate:
     """Static equilibria (eq. 7, continued from u = 0) with the Newton residual and the
     discretisation error of the tip position (second mesh + Richardson).
@@ -188,8 +190,8 @@ def _equilibrium(model: Model, u: float, u_step: float, tol: float) -> np.ndarra
     return q
 
 
-def modes_estimate(model: Model, u: float, count: int = 4, u_step: float = 0.25,
-                   tol: float = 1e-10, order: float = SPATIAL_ORDER,
+def modes_estimate(model: Model, u: float, count: int = D.MODES_COUNT, u_step: float = D.U_STEP,
+                   tol: float = D.NEWTON_TOL, order: float = SPATIAL_ORDER,
                    factor: int = 2) -> Estimate:
     """The lowest ``count`` complex frequencies w about the equilibrium at u (eq. 8, as
     eigen.spectrum orders them) with their discretisation errors |w - w_exact|.
@@ -207,9 +209,9 @@ def modes_estimate(model: Model, u: float, count: int = 4, u_step: float = 0.25,
                     time.perf_counter() - t0, ext, order)
 
 
-def critical_velocity_estimate(model: Model, u_max: float, u_min: float = 0.0,
-                               u_step: float = 0.25, tol: float = 1e-6,
-                               newton_tol: float = 1e-10, order: float = SPATIAL_ORDER,
+def critical_velocity_estimate(model: Model, u_max: float, u_min: float = D.STABILITY_U_MIN,
+                               u_step: float = D.U_STEP, tol: float = 1e-6,
+                               newton_tol: float = D.NEWTON_TOL, order: float = SPATIAL_ORDER,
                                factor: int = 2, window: float = 1.0) -> Estimate:
     """u_cr (eigen.stability, bisected to ``tol``) with its discretisation error.
 
@@ -221,8 +223,9 @@ def critical_velocity_estimate(model: Model, u_max: float, u_min: float = 0.0,
                               window)["u_cr"]
 
 
-def critical_estimates(model: Model, u_max: float, u_min: float = 0.0, u_step: float = 0.25,
-                       tol: float = 1e-6, newton_tol: float = 1e-10,
+def critical_estimates(model: Model, u_max: float, u_min: float = D.STABILITY_U_MIN,
+                       u_step: float = D.U_STEP, tol: float = 1e-6,
+                       newton_tol: float = D.NEWTON_TOL,
                        order: float = SPATIAL_ORDER, factor: int = 2, window: float = 1.0,
                        coarse=None) -> dict[str, Estimate]:
     """``u_cr`` and ``omega_cr`` (Re w of the critical mode, per tau) of eigen.stability with
@@ -383,9 +386,10 @@ def predictability_horizon(t: np.ndarray, a: np.ndarray, b: np.ndarray,
     return float(t[over[0]]) if over.size else None
 
 
-def response_estimate(model: Model, y0: np.ndarray, t_end: float, record_from: float = 0.0,
-                      dt: float | None = None, integrator: str = "rk4",
-                      hht_alpha: float = -0.05, period: float | None = None,
+def response_estimate(model: Model, y0: np.ndarray, t_end: float,
+                      record_from: float = D.RECORD_FROM, dt: float | None = None,
+                      integrator: str = D.INTEGRATOR, hht_alpha: float = D.HHT_ALPHA,
+                      period: float | None = None,
                       probes: Sequence[float] = ()) -> ResponseEstimate:
     """Integrate eq. (5) from y0 at dt (timestep.choose_step's rule if None) and at dt / 2;
     estimate the error of the dt run's response_quantities over [record_from, t_end] by
@@ -493,7 +497,7 @@ HHT_ORDER_RANGE = (1.0, 2.0)
 
 def coarse_step_estimate(model: Model, y0: np.ndarray, t_end: float, step, t: np.ndarray,
                          tip: np.ndarray, rate: np.ndarray, first: int, every: int,
-                         integrator: str, hht_alpha: float = -0.05,
+                         integrator: str, hht_alpha: float = D.HHT_ALPHA,
                          period: float | None = None) -> ResponseEstimate:
     """Step doubling on a run already made (cheap: the extra runs cost 1/2, or 1/2 + 1/4).
 
@@ -566,7 +570,7 @@ def coarse_step_estimate(model: Model, y0: np.ndarray, t_end: float, step, t: np
 
 
 def linearised_error(integrator: str, omega: float, h: float,
-                     hht_alpha: float = -0.05) -> tuple[float, float]:
+                     hht_alpha: float = D.HHT_ALPHA) -> tuple[float, float]:
     """(relative frequency error, numerical damping ratio) of the fixed-step integrator on
     the undamped oscillator x'' + omega^2 x = 0 at step h: |w_num - omega| / omega and
     -ln|lambda| / (w_num h), lambda the principal eigenvalue of the amplification (RK4:

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import defaults as D
 from .dynamics import simulate
 from .errors import ComputationError, InputError
 from .map_continuation import (
@@ -147,9 +148,9 @@ def _newton(model, X, steps, extra, tol, max_iter):
 
 
 def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
-                       eps: tuple[float, ...] = (0.2, 0.4, 0.6), u_stop: float = 8.0,
-                       ds: float = 1.0, max_points: int = 30, tol: float = 1e-8,
-                       max_iter: int = 10,
+                       eps: tuple[float, ...] = D.CYCLE_EPS, u_stop: float = D.CYCLE_U_STOP,
+                       ds: float = D.CYCLE_DS, max_points: int = D.CYCLE_MAX_POINTS,
+                       tol: float = 1e-8, max_iter: int = 10,
                        progress: Callable[[str], None] | None = None) -> CycleBranch:
     """Follow the limit cycle born at the Hopf point (u_cr, omega_cr of eigen.stability).
 
@@ -352,8 +353,8 @@ def _forced_amplitude(model: Model, steps: int, coordinate: int = 0) -> Callable
 
 
 def forced_branch(model: Model, q_eq: np.ndarray, omega_start: float, omega_stop: float,
-                  step: float, max_points: int = 200, steps: int | None = None,
-                  tol: float = 1e-9, transient: float = 0.0,
+                  step: float, max_points: int = D.FORCED_MAX_POINTS, steps: int | None = None,
+                  tol: float = 1e-9, transient: float = D.FORCED_TRANSIENT,
                   progress: Callable[[str], None] | None = None) -> MapBranch:
     """The period-1 forced response of the pipe (base excitation d0 of the model) followed in
     omega from omega_start to omega_stop, stable and unstable parts, through folds.

@@ -228,7 +228,8 @@ def _unstable(spec: Spectrum) -> bool:
     return bool(np.any(lam.real > GROWTH_TOL * np.maximum(1.0, np.abs(lam))))
 
 
-def stability(model: Model, u_max: float, u_min: float = 0.0, u_step: float = D.U_STEP,
+def stability(model: Model, u_max: float, u_min: float = D.STABILITY_U_MIN,
+              u_step: float = D.U_STEP,
               tol: float = D.STABILITY_TOL, count: int = 6, newton_tol: float = D.NEWTON_TOL,
               progress: Callable[[str], None] | None = None) -> Stability:
     """Scan u from u_min to u_max about the equilibria; refine the first loss of stability.

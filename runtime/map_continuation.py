@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import defaults as D
 from .errors import ComputationError
 from .shooting import UNIT_TOL, floquet
 
@@ -193,7 +194,7 @@ def _tangent(Phi: np.ndarray, dp: np.ndarray, previous: np.ndarray) -> np.ndarra
 
 
 def continue_map(pmap: PeriodMap, y0: np.ndarray, p0: float, p_stop: float, step: float,
-                 max_points: int = 200, tol: float = 1e-9, max_iter: int = 8,
+                 max_points: int = D.FORCED_MAX_POINTS, tol: float = 1e-9, max_iter: int = 8,
                  min_step: float | None = None, amplitude: Callable | None = None,
                  parameter: str = "omega", p_bounds: tuple[float, float] | None = None,
                  progress: Callable[[str], None] | None = None,

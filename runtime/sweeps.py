@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from . import atomic
+from . import defaults as D
 from . import pool as pools
 from .jsonable import hook
 
@@ -440,7 +441,7 @@ def run_sweep(
     checkpoint_dir: PathLike,
     executor: cf.Executor | None = None,
     n_chunks: int | None = None,
-    warm_start: bool = True,
+    warm_start: bool = D.WARM_START,
     progress: Progress | None = None,
     key: str = "",
     cost: Sequence[float] | np.ndarray | None = None,
