@@ -249,8 +249,10 @@ def _bifurcation(t: _Table, ctx: dict) -> BifurcationAnalysis:
                       "add [excitation] with d0, omega and direction")
     start = t.get("start", when=f'parameter = "{parameter}"')
     stop, step = t.get("stop"), t.get("step")
-    if _sweep_count(start, stop, step) > MAX_SWEEP_POINTS:
-        raise t.error("step", f"gives {_sweep_count(start, stop, step)} parameter values",
+    span = (stop - start) / step  # inf for a step below 1e-308 of the range: no int of it
+    if span >= MAX_SWEEP_POINTS or _sweep_count(start, stop, step) > MAX_SWEEP_POINTS:
+        count = _sweep_count(start, stop, step) if span < 1e15 else f"{span:.3g}"
+        raise t.error("step", f"gives {count} parameter values",
                       f"use a step that gives at most {MAX_SWEEP_POINTS} values")
     sampling = t.get("sampling", "stroboscopic" if forced else "peaks")
     if sampling == "stroboscopic" and not forced:
