@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import defaults as D
 from ..continuation import MapBranch, forced_branch, hopf_fit, limit_cycle_branch
 from ..eigen import stability as stability_scan
 from ..errors import ComputationError
@@ -158,10 +159,11 @@ def _branch_error(scene: Scene, model: Model, branch, hopf_tol: float | None,
         progress("continuation: error estimate, the last point at twice the steps per period")
     if forced:
         model.set(omega=float(last.p))
-        orbit = shoot(model, last.y0, steps=2 * branch.steps)
+        orbit = shoot(model, last.y0, steps=2 * branch.steps, tol=D.NEWTON_TOL)
     else:
         model.set(u=float(last.u))
-        orbit = shoot(model, last.y0, period=last.period, steps=2 * branch.steps)
+        orbit = shoot(model, last.y0, period=last.period, steps=2 * branch.steps,
+                      tol=D.NEWTON_TOL)
         fields["period"] = abs(orbit.period - last.period) * 16.0 / 15.0
     _, tip = orbit_tip(model, orbit)
     fine = 0.5 * float(np.ptp(tip[:, 0]))
@@ -169,6 +171,7 @@ def _branch_error(scene: Scene, model: Model, branch, hopf_tol: float | None,
     fields["at"] = float(last.p if forced else last.u)
     how.append(f"amplitude{'' if forced else ', period'}: the last point (at "
                f"{'omega' if forced else 'u'} = {fields['at']:.6g}) shot again at "
-               f"{2 * branch.steps} steps per period (Newton to 1e-10), |Q(N) - Q(2N)| 16/15 "
-               "(RK4, order 4), which holds the point's Newton error as well as the temporal one")
+               f"{2 * branch.steps} steps per period (Newton to {D.NEWTON_TOL:g}), "
+               "|Q(N) - Q(2N)| 16/15 (RK4, order 4), which holds the point's Newton error as "
+               "well as the temporal one")
     return error_entry(how, t0, **fields)
