@@ -175,7 +175,8 @@ class Option:
         type: One of TYPES.
         default: The value a scene without the key gets, REQUIRED or FROM_SCENE.
         doc: One line: what it sets.
-        unit: Its unit ("" for none or dimensionless).
+        unit: The scale it is measured in: every value is dimensionless, times in T0 ("T0"),
+            the tip's displacements in pipe lengths ("L"); "" for pure numbers.
         gt, ge, lt, le: The range (numbers and integers): a bound, the name of a key of the
             same table read before this one, or None.
         choices: The values a string may take.
@@ -220,7 +221,8 @@ class Option:
 
 _U = 'parameter = "u"'
 _OMEGA = 'parameter = "omega"'
-_T = "time"  # dimensionless time tau = t / T0 (docs/scenes.md, Units)
+_T = "T0"  # dimensionless time tau = t / T0 (docs/scenes.md, Units)
+_L = "L"  # a displacement divided by the pipe's length
 
 OPTIONS: tuple[Option, ...] = (
     # [numerics]
@@ -269,7 +271,7 @@ OPTIONS: tuple[Option, ...] = (
            "time from which the history is kept", _T, ge=0.0, le="t_end",
            fix="give 0 <= record_from <= t_end = {t_end:g}"),
     Option("analysis.response", "perturb_tip", "pair", PERTURB_TIP,
-           "initial tip displacement (dx, dy)", "length"),
+           "initial tip displacement (dx, dy)", _L),
     Option("analysis.response", "u", "number", FROM_SCENE, "flow velocity",
            default_doc="the scene's u"),
     Option("analysis.response", "dt", "number", FROM_SCENE, "time step", _T, gt=0.0,
@@ -306,7 +308,7 @@ OPTIONS: tuple[Option, ...] = (
     Option("analysis.bifurcation", "record", "string", RECORD, "tip coordinate sampled",
            choices=RECORDS),
     Option("analysis.bifurcation", "perturb_tip", "pair", None,
-           "initial tip displacement of a cold start", "length",
+           "initial tip displacement of a cold start", _L,
            default_doc="the response's `perturb_tip`, else `[0.0, 0.001]`"),
     Option("analysis.bifurcation", "lyapunov", "bool", LYAPUNOV,
            "also compute the largest Lyapunov exponent at every value"),

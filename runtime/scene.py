@@ -282,8 +282,15 @@ def _sweep_values_at(t: _Table, key: str, start: float, stop: float,
     return values
 
 
-_U_KEYS = ("u_max", "u_stop", "ds", "eps")
-_OMEGA_KEYS = ("start", "stop", "step", "transient")
+def _setting_keys(when: str, other: str) -> tuple[str, ...]:
+    """The keys of [analysis.continuation] under ``when`` that ``other`` does not have."""
+    theirs = {o.key for o in D.OPTIONS if o.table == "analysis.continuation" and o.when == other}
+    return tuple(o.key for o in D.OPTIONS if o.table == "analysis.continuation"
+                 and o.when == when and o.key not in theirs)
+
+
+_U_KEYS = _setting_keys('parameter = "u"', 'parameter = "omega"')
+_OMEGA_KEYS = _setting_keys('parameter = "omega"', 'parameter = "u"')
 
 
 def _continuation(t: _Table, ctx: dict) -> ContinuationAnalysis:
