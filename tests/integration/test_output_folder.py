@@ -136,7 +136,7 @@ def test_output_path_that_is_a_file_is_refused_before_computing(tmp_path):
     target.write_text("keep me\n")
     proc = run(scene, target, "--json")
     assert proc.returncode == 2, proc.stderr
-    assert proc.stdout == ""
+    assert json.loads(proc.stdout)["error"]["exit"] == 2  # --json: the error object only
     lines = proc.stderr.strip().splitlines()
     assert lines[-1] == (f"ancfpipe: input error: -o {target}: is a file, not a folder; give -o "
                          "a folder (a new or an existing one), or move the file away")
@@ -182,7 +182,7 @@ def test_read_only_output_folder_is_refused_before_computing(tmp_path):
     finally:
         out.chmod(0o755)
     assert proc.returncode == 2, proc.stderr
-    assert proc.stdout == ""
+    assert json.loads(proc.stdout)["error"]["exit"] == 2  # --json: the error object only
     lines = proc.stderr.strip().splitlines()
     assert lines[-1] == (f"ancfpipe: input error: -o {out}: cannot write into this folder "
                          "(Permission denied); give -o a folder you can write (or make this one "
@@ -200,7 +200,7 @@ def test_interrupted_first_run_leaves_nothing(tmp_path):
     out = tmp_path / "out"
     code, stdout, stderr = interrupt_when(scene, out, "stability: start", "--json")
     assert code == 130, stderr
-    assert stdout == ""  # --json: nothing on stdout unless the run succeeds
+    assert json.loads(stdout)["error"]["kind"] == "interrupted"  # --json: no summary
     assert "Traceback" not in stderr
     assert last_line(stderr) == f"ancfpipe: interrupted; nothing was written to {out}"
     # static.npz and static.png were finished, but only in the staging folder, now gone
@@ -246,7 +246,7 @@ def test_failed_rerun_replaces_the_earlier_run_by_its_record(tmp_path):
                     "failing.toml")
     proc = run(failing, out, "--json")
     assert proc.returncode == 1, proc.stderr
-    assert proc.stdout == ""
+    assert json.loads(proc.stdout)["error"]["kind"] == "computation"  # the error object only
     assert "Newton did not converge" in last_line(proc.stderr)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["error"].startswith("modes: Newton did not converge")

@@ -29,7 +29,8 @@ def variant(old: str, new: str) -> str:
 
 
 def refused(tmp_path: Path, text: str, timeout: float = 120.0) -> str:
-    """Run the scene; assert exit 2, one line, no traceback and no output; return the line."""
+    """Run the scene; assert exit 2, one line, no traceback and only the JSON error object on
+    stdout; return the line."""
     scene = tmp_path / "case.toml"
     scene.write_text(text, encoding="utf-8")
     out = tmp_path / "out"
@@ -37,7 +38,7 @@ def refused(tmp_path: Path, text: str, timeout: float = 120.0) -> str:
                            os.fspath(out), "--json"], capture_output=True, text=True,
                           timeout=timeout)
     assert proc.returncode == 2, (proc.returncode, proc.stderr[-2000:])
-    assert proc.stdout == "" and "Traceback" not in proc.stderr
+    assert json.loads(proc.stdout)["error"]["kind"] == "input" and "Traceback" not in proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1, proc.stderr
     assert f"{scene}: " in lines[0], lines[0]
