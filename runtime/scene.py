@@ -134,6 +134,10 @@ def _parameters(top: _Table) -> ParametersTable | Physical:
         raise t.wrap(err) from None
 
 
+#: The [numerics] keys only some integrators read, and which.
+INTEGRATOR_KEYS = {"rho_inf": ("genalpha",), "hht_alpha": ("hht",)}
+
+
 def _numerics(top: _Table) -> Numerics:
     t = top.table("numerics", D.keys("numerics"))
     if t is None:
@@ -148,6 +152,11 @@ def _numerics(top: _Table) -> Numerics:
                       f"{MAX_GAUSS_POINTS} (the default is {D.GAUSS_POINTS})")
     numerics = Numerics(gauss_points=gauss_points, **{
         key: t.get(key) for key in D.keys("numerics") if key != "gauss_points"})
+    for key, user in INTEGRATOR_KEYS.items():  # a key the chosen integrator does not read
+        if t.has(key) and numerics.integrator not in user:
+            raise t.error(key, f"does not apply to integrator = {numerics.integrator!r} (it "
+                          f"sets {' and '.join(repr(u) for u in user)})",
+                          f"remove {key}, or choose integrator = {user[0]!r}")
     if numerics.tolerance is not None:
         _check_tolerance(t, numerics)
     return numerics
@@ -228,7 +237,15 @@ def _stability(t: _Table, ctx: dict) -> StabilityAnalysis:
                              t.get("u_step", ctx["numerics"].u_step), t.get("tol"))
 
 
+def _exponent_keys(t: _Table) -> None:
+    """lyapunov_time without lyapunov = true would be read by nothing: refused."""
+    if t.has("lyapunov_time") and not t.get("lyapunov"):
+        raise t.error("lyapunov_time", "is given but lyapunov is not true, so no exponent is "
+                      "computed", "set lyapunov = true, or remove lyapunov_time")
+
+
 def _response(t: _Table, ctx: dict) -> ResponseAnalysis:
+    _exponent_keys(t)
     return ResponseAnalysis(
         t_end=t.get("t_end"),
         record_from=t.get("record_from"),
@@ -242,6 +259,7 @@ def _response(t: _Table, ctx: dict) -> ResponseAnalysis:
 
 
 def _bifurcation(t: _Table, ctx: dict) -> BifurcationAnalysis:
+    _exponent_keys(t)
     parameter = t.get("parameter")
     forced = ctx["excitation"] is not None
     if parameter == "omega" and not forced:
@@ -321,6 +339,10 @@ def _continuation(t: _Table, ctx: dict) -> ContinuationAnalysis:
                       "to continue the forced response")
     u_max = t.get("u_max", when=when)
     eps = t.get("eps", when=when)
+    if len(eps) >= 2 and any(b <= a for a, b in zip(eps, eps[1:])):
+        raise t.error("eps", f"must increase, got {list(eps)} (each first cycle starts from the "
+                      "one before it, scaled up)", f"give increasing amplitudes, e.g. "
+                      f"eps = {list(D.CYCLE_EPS)}")
     if len(eps) < 2 or any(not e > 0 for e in eps):
         raise t.error("eps", f"needs at least two amplitudes > 0, got {list(eps)}",
                       f"give e.g. eps = {list(D.CYCLE_EPS)}")

@@ -190,6 +190,10 @@ def _bound(opt: D.Option, value, table: dict) -> float:
 #: Keys an accepted value needs besides the required ones (the tolerance is refused with
 #: RK4; max_points >= len(eps) narrows the table's >= 2; a step of 5e-324 sweeps one value).
 INSIDE_NEEDS = {"numerics.tolerance": {"integrator": "genalpha"},
+                "numerics.rho_inf": {"integrator": "genalpha"},  # read by genalpha alone
+                "numerics.hht_alpha": {"integrator": "hht"},
+                "analysis.response.lyapunov_time": {"lyapunov": True},
+                "analysis.bifurcation.lyapunov_time": {"lyapunov": True},
                 "analysis.bifurcation.step": {"stop": 1.0},
                 f"analysis.continuation.max_points[{_U}]": {"eps": [0.2, 0.4]}}
 
