@@ -28,7 +28,7 @@ $(BUILT): $(STAMP) $(CORE_SOURCES)
 # Byte-compiled runtime (as pip does for a regular install; an editable one is not compiled,
 # and with PYTHONDONTWRITEBYTECODE set, as on CI, every start compiled 12k lines: 90 ms)
 BYTECODE := $(VENV)/.bytecode
-$(BYTECODE): $(BUILT) $(wildcard runtime/*.py derive/*.py)
+$(BYTECODE): $(BUILT) $(wildcard runtime/*.py runtime/*/*.py derive/*.py)
 	$(PY) -m compileall -q runtime derive > /dev/null
 	touch $(BYTECODE)
 

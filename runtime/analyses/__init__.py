@@ -12,24 +12,44 @@ to be wrong. All quantities are dimensionless (lengths / L, time tau of eq. 4).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from importlib import import_module
+from types import ModuleType
 
 from ..errors import InputError
 from ..scene_types import Scene
-from . import bifurcation, continuation, modes, response, stability, static
 from .common import Result
 from .preflight import preflight
 
-#: Analysis name -> function, as in the scene's [analysis.*] tables.
-ANALYSES: dict[str, Callable[..., Result]] = {
-    "static": static.run,
-    "modes": modes.run,
-    "stability": stability.run,
-    "response": response.run,
-    "bifurcation": bifurcation.run,
-    "continuation": continuation.run,
-}
+#: The analyses, as in the scene's [analysis.*] tables: each a module of this package.
+NAMES = ("static", "modes", "stability", "response", "bifurcation", "continuation")
 
+
+class _Analyses(Mapping):
+    """Analysis name -> its ``run``; each module is imported at its first use, so that a
+    run loads only the analyses it makes (a response loads no shooting or sweep code)."""
+
+    def __getitem__(self, name: str) -> Callable[..., Result]:
+        if name not in NAMES:
+            raise KeyError(name)
+        return import_module(f"{__name__}.{name}").run
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(NAMES)
+
+    def __len__(self) -> int:
+        return len(NAMES)
+
+
+#: Analysis name -> function ``run(scene, model, analysis, outdir, progress, *, plot=True)``.
+ANALYSES: Mapping[str, Callable[..., Result]] = _Analyses()
+
+
+def __getattr__(name: str) -> ModuleType:
+    """``analyses.response`` and the like: a submodule, imported at its first use."""
+    if name in NAMES or name in ("response_error", "sweep_point"):
+        return import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def selected(scene: Scene, names: Sequence[str] | None, key: str = "analyses") -> list[str]:
@@ -54,4 +74,4 @@ def selected(scene: Scene, names: Sequence[str] | None, key: str = "analyses") -
     return [n for n in present if n in names]
 
 
-__all__ = ["ANALYSES", "Result", "preflight", "selected"]
+__all__ = ["ANALYSES", "NAMES", "Result", "preflight", "selected"]
