@@ -33,7 +33,9 @@ from ancfpipe import _core
 
 REPO = Path(__file__).resolve().parents[1]
 GENERATED = REPO / "generated"
-P = np.array([6.3, 0.5, 1.0e4, 0.02, 17.5, 0.6, 0.8])  # u, beta, Pi0, d0, omega, ex, ey
+_GIVEN = {"u": 6.3, "beta": 0.5, "Pi0": 1.0e4, "d0": 0.02, "omega": 17.5, "ex": 0.6, "ey": 0.8}
+# bound by the generated names (any further parameter at its generated default)
+P = np.array([_GIVEN.get(name, default) for name, default, _ in _core.parameters()])
 T_EVAL = 0.37
 R_BEND = 2 / (3 * np.pi)  # arc of length 1/3: 4 elements per quarter circle, l = 1/12
 KERNELS = ("residual", "jac_q", "potential_force", "potential_tangent")

@@ -5,8 +5,43 @@ from __future__ import annotations
 
 import numpy as np
 
-# parameter slots: u, beta, Pi0, d0, omega, ex, ey
-P = np.array([6.3, 0.5, 1.0e4, 0.02, 17.5, 0.6, 0.8])
+from ancfpipe import _core
+
+#: The generated parameter table (``_core.parameters()``): slot of each name, and defaults.
+SLOT = {name: i for i, (name, _, _) in enumerate(_core.parameters())}
+DEFAULT = {name: default for name, default, _ in _core.parameters()}
+
+
+def parameters(base: np.ndarray | None = None, **values: float) -> np.ndarray:
+    """A kernels' parameter vector by generated name: ``base`` (default: the generated
+    defaults) with ``values`` put in the slots the table names. No slot positions: a term
+    added in derive/ (docs/extending.md) adds a slot with its default."""
+    unknown = sorted(set(values) - set(SLOT))
+    assert not unknown, f"not in the generated parameter table: {unknown}"
+    p = np.array([DEFAULT[name] for name in SLOT], dtype=float) if base is None else base.copy()
+    for name, value in values.items():
+        p[SLOT[name]] = value
+    return p
+
+
+#: The element cases' parameters (the generated defaults for any further parameter).
+P = parameters(u=6.3, beta=0.5, Pi0=1.0e4, d0=0.02, omega=17.5, ex=0.6, ey=0.8)
+#: The kernels whose output is the residual's derivative by q, qd and qdd: jac_q, and by
+#: eq. (5) d f_nc/dqd (only f_nc depends on qd) and the mass matrix (only M qdd on qdd).
+RESIDUAL_JACOBIANS = {"q": _core.kernel_name("residual", "q"),
+                      "qd": _core.kernel_name("nonconservative", "qd"),
+                      "qdd": _core.kernel_name("mass", "qdd")}
+
+
+def masked(variant: str, p: np.ndarray | None = None) -> np.ndarray:
+    """P (or p) with what a specialised variant leaves out set to zero (u without flow, d0
+    without excitation)."""
+    p = P if p is None else p
+    if "noflow" in variant:
+        p = parameters(p, u=0.0)
+    if variant.endswith("none"):
+        p = parameters(p, d0=0.0)
+    return p.copy()
 
 
 def straight_ref(l: float = 1 / 12, angle: float = -0.4, start=(0.2, -0.1)) -> np.ndarray:

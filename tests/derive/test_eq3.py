@@ -13,19 +13,23 @@ densities over the reference arc length, ds0 = sqrt(g0) dx, g0 = |S' q0|^2. Per 
               K_u = -u^2 int S'^T S' / sqrt(g0) dx + u^2 [S^T S' / sqrt(g0)]_0^l
 
 They agree when g0 = 1 (straight element with unit slopes) and differ by the measure on a
-curved one. ``ours`` comes from the C kernels: jac_qdd = M, jac_qd = C, flow_stiffness = K_u.
+curved one. ``ours`` comes from the C kernels, by role: the mass (M), and the Jacobians of the
+non-conservative force in q_dot (C) and in q (K_u).
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from element_cases import CASES, P, arc_ref, states, straight_ref
+from element_cases import CASES, SLOT, P, arc_ref, states, straight_ref
 
 from ancfpipe import _core
 
-U, BETA = P[0], P[1]
-E = P[5:7]  # unit excitation direction
+U, BETA = P[SLOT["u"]], P[SLOT["beta"]]
+E = P[[SLOT["ex"], SLOT["ey"]]]  # unit excitation direction
+#: The kernels of M, C and K_u, by role (mass; d f_nc/dq_dot and d f_nc/dq: the flow's).
+KERNELS = {"M": _core.kernel_name("mass", "qdd"), "C": _core.kernel_name("nonconservative", "qd"),
+           "K_u": _core.kernel_name("nonconservative", "q")}
 ROUNDOFF = 1e-13  # relative, max-norm
 
 
@@ -97,7 +101,7 @@ def arc_length_matrices(ref, rule) -> dict[str, np.ndarray]:
 def kernel_matrices(variant, ref, rng, rule) -> dict[str, np.ndarray]:
     """M, C, K_u from the C kernels (all three are independent of the state: checked)."""
     out = {}
-    for name, kernel in (("M", "jac_qdd"), ("C", "jac_qd"), ("K_u", "flow_stiffness")):
+    for name, kernel in KERNELS.items():
         vals = [_core.element_kernel(variant, kernel, *states(ref, rng, far), ref, P, 0.3, *rule)
                 for far in (False, True)]
         np.testing.assert_allclose(vals[0], vals[1], rtol=0,
@@ -237,7 +241,7 @@ def assemble(mats: list[np.ndarray], n_el: int) -> np.ndarray:
 
 
 @pytest.mark.parametrize("angle", [0.0, -0.4, 2.0])
-def test_flow_stiffness_does_not_load_a_straight_cantilever(angle, rule):
+def test_the_flow_does_not_load_a_straight_cantilever(angle, rule):
     """K_u (eq. 3, straight elements) assembled over a straight cantilever times q0 is zero."""
     n_el, L = 12, 1.0
     l = L / n_el
@@ -249,11 +253,11 @@ def test_flow_stiffness_does_not_load_a_straight_cantilever(angle, rule):
     scale = np.abs(K).max() * np.abs(q0).max()
     assert np.abs(K @ q0).max() <= ROUNDOFF * scale
     assert np.abs(K[np.ix_(free, free)] @ q0[free] + K[free, :4] @ q0[:4]).max() <= ROUNDOFF * scale
-    # the compiled flow stiffness assembled the same way: also no load
+    # the compiled d f_nc/dq (the flow's stiffness) assembled the same way: also no load
     x, w = rule
     dofs = np.array([np.arange(4 * e, 4 * e + 8) for e in range(n_el)], dtype=np.intp)
     asm = _core.Assembly(["straight_flow_none"] * n_el, np.array(refs), dofs, q0.size, P.copy(),
                          x, w)
-    Kc = asm.matrix("flow_stiffness", q0)
+    Kc = asm.part("nonconservative", "q", q0)
     np.testing.assert_allclose(Kc, K, rtol=0, atol=ROUNDOFF * np.abs(K).max())
     assert np.abs(Kc @ q0).max() <= ROUNDOFF * scale

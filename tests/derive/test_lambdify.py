@@ -21,7 +21,7 @@ import functools
 
 import numpy as np
 import pytest
-from element_cases import CASES, P, states
+from element_cases import CASES, RESIDUAL_JACOBIANS, SLOT, P, masked, parameters, states
 
 from ancfpipe import _core
 
@@ -37,7 +37,13 @@ TOL = 1e-12  # max |C - ref| <= TOL * max |ref|
 T_EVAL = 0.37  # omega t = 6.475: sin and cos of the base motion both clearly non-zero
 PSYM = [prm.symbol for prm in PARAMS]
 VARIANTS = {v.name: v for v in lagrange.VARIANTS}
-INDEPENDENT = ("residual", "jac_q", "jac_qd", "jac_qdd", "jac_u", "base_inertia")
+#: The time load of the base motion (the one time_load kernel of the generated tables).
+(TIME_LOAD,) = {k["name"] for v in _core.variant_names() for k in _core.kernel_table(v)
+                if k["role"] == "time_load"}
+#: What the independent reference computes -> the kernel that must equal it, by role.
+INDEPENDENT = {"r": "residual", "dr/dq": RESIDUAL_JACOBIANS["q"],
+               "dr/dqd": RESIDUAL_JACOBIANS["qd"], "dr/dqdd": RESIDUAL_JACOBIANS["qdd"],
+               "dr/du": _core.kernel_name("residual", "u"), "b": TIME_LOAD}
 
 
 def usable(variant: str, case: str) -> bool:
@@ -51,16 +57,6 @@ PARAMETRISATION = [(v, c, far) for v in VARIANTS for c in sorted(CASES) if usabl
 
 def c_kernel(variant, name, y, ref, p, rule):
     return _core.element_kernel(variant, name, *y, ref, p, T_EVAL, *rule)
-
-
-def masked_parameters(variant: str) -> np.ndarray:
-    """P with what a specialised variant leaves out set to zero (u = 0, d0 = 0)."""
-    p = P.copy()
-    if "noflow" in variant:
-        p[0] = 0.0
-    if variant.endswith("none"):
-        p[3] = 0.0
-    return p
 
 
 def assert_close(c: np.ndarray, r: np.ndarray, what: str) -> None:
@@ -104,11 +100,11 @@ def independent_reference():
 
     The shape-function values are symbols n_a, dn_a, ddn_a (constants for d/dq and d/dt);
     the functions take (q, qd, qdd, q0, p, t, n, dn, ddn). Outputs, concatenated:
-    residual (8), jac_q (64), jac_qd (64), jac_qdd (64), d/du (8), d/d(d0) (8).
+    residual (8), d/dq (64), d/dq_dot (64), d/dq_dd (64), d/du (8), d/d(d0) (8).
     """
     u, beta, d0, omega, ex, ey = (sp.Symbol(k, real=True)
                                   for k in ("u", "beta", "d0", "omega", "ex", "ey"))
-    assert [u, beta, d0, omega, ex, ey] == [PSYM[i] for i in (0, 1, 3, 4, 5, 6)]
+    assert all(PSYM[SLOT[str(s)]] == s for s in (u, beta, d0, omega, ex, ey))
     n = sp.symbols("n0:4", real=True)
     dn = sp.symbols("dn0:4", real=True)
     ddn = sp.symbols("ddn0:4", real=True)
@@ -149,8 +145,8 @@ def independent_reference():
 def evaluate_reference(y, ref, p, rule, t: float = T_EVAL) -> dict[str, np.ndarray]:
     """The independent reference integrated over the element: residual and derivatives.
 
-    ``base_inertia`` is d r/d(d0) / (-omega^2 sin(omega t)): the residual is linear in d0 and
-    the C's base term is base_inertia * w_b_dd(t).
+    ``b`` is d r/d(d0) / (-omega^2 sin(omega t)): the residual is linear in d0 and the C's
+    base term is the time load b times its law w_b_dd(t).
     """
     f_int, f_bnd = independent_reference()
     x, w = rule
@@ -164,35 +160,37 @@ def evaluate_reference(y, ref, p, rule, t: float = T_EVAL) -> dict[str, np.ndarr
         ends.append(np.asarray(f_bnd(*common, Nb, dNb, ddNb), dtype=float))
     total = interior + ends[0] - ends[1]
     out, k = {}, 0
-    for name, size in (("residual", 8), ("jac_q", 64), ("jac_qd", 64), ("jac_qdd", 64),
-                       ("jac_u", 8), ("d_d0", 8)):
+    for name, size in (("r", 8), ("dr/dq", 64), ("dr/dqd", 64), ("dr/dqdd", 64),
+                       ("dr/du", 8), ("dr/dd0", 8)):
         out[name] = total[k:k + size].reshape(8, 8) if size == 64 else total[k:k + size]
         k += size
-    wbdd_per_d0 = -p[4] ** 2 * np.sin(p[4] * t)
-    out["base_inertia"] = out.pop("d_d0") / wbdd_per_d0 if abs(wbdd_per_d0) > 1e-3 else None
+    omega = p[SLOT["omega"]]
+    wbdd_per_d0 = -omega ** 2 * np.sin(omega * t)
+    out["b"] = out.pop("dr/dd0") / wbdd_per_d0 if abs(wbdd_per_d0) > 1e-3 else None
     return out
 
 
 @pytest.mark.parametrize("variant,case,far", PARAMETRISATION)
 def test_kernels_match_independent_reference(variant, case, far, rng, rule):
-    """C residual, jac_q, jac_qd, jac_qdd (and jac_u, base_inertia) against the reference."""
+    """C residual and its derivatives by q, q_dot, q_dd (jac_q, the non-conservative
+    Jacobian in q_dot, the mass), and d/du and the time load, against the reference."""
     ref = CASES[case]
     y = states(ref, rng, far)
-    p = masked_parameters(variant)
+    p = masked(variant)
     expect = evaluate_reference(y, ref, p, rule)
     checked = 0
-    for name in INDEPENDENT:
-        if name == "jac_u" and "noflow" in variant:
+    for what_of, name in INDEPENDENT.items():
+        if what_of == "dr/du" and "noflow" in variant:
             continue  # d/du is not defined by a variant without flow
-        if name == "base_inertia" and variant.endswith("none"):
+        if what_of == "b" and variant.endswith("none"):
             continue  # the load per unit base acceleration is not kept without excitation
-        what = f"{variant}/{case}/{'far' if far else 'near'}/{name}"
+        what = f"{variant}/{case}/{'far' if far else 'near'}/{what_of} ({name})"
         if not _core.available(variant, name):
-            # a NULL slot must be identically zero in the reference too (here: jac_qd at u = 0)
-            scale = np.abs(expect["jac_qdd"]).max()
-            assert np.abs(expect[name]).max() <= TOL * scale, what
+            # a NULL slot must be identically zero in the reference too (here: d/dq_dot at u = 0)
+            scale = np.abs(expect["dr/dqdd"]).max()
+            assert np.abs(expect[what_of]).max() <= TOL * scale, what
             continue
-        assert_close(c_kernel(variant, name, y, ref, p, rule), expect[name], what)
+        assert_close(c_kernel(variant, name, y, ref, p, rule), expect[what_of], what)
         checked += 1
     assert checked >= 3
 
@@ -202,11 +200,10 @@ def test_base_velocity_terms_cancel_numerically(rng, rule):
     (sin(omega t) = 0, cos = 1: only w_b_dot is non-zero) equals the one without excitation."""
     ref = CASES["curved"]
     y = states(ref, rng, far=True)
-    p0 = P.copy()
-    p0[3] = 0.0
-    t = 2 * np.pi / P[4]  # omega t = 2 pi: w_b_dot = d0 omega e, w_b_dd = 0
-    with_base = evaluate_reference(y, ref, P, rule, t)["residual"]
-    without = evaluate_reference(y, ref, p0, rule, t)["residual"]
+    p0 = parameters(P, d0=0.0)
+    t = 2 * np.pi / P[SLOT["omega"]]  # omega t = 2 pi: w_b_dot = d0 omega e, w_b_dd = 0
+    with_base = evaluate_reference(y, ref, P, rule, t)["r"]
+    without = evaluate_reference(y, ref, p0, rule, t)["r"]
     assert np.abs(with_base - without).max() > 0  # the w_b_dot terms were really there
     scale = np.abs(without).max()
     assert np.abs(with_base - without).max() <= TOL * scale
@@ -240,7 +237,7 @@ def lagrange_kernels(variant: str):
 @functools.lru_cache(maxsize=None)
 def _lambdify_entries(entries: tuple, n_interior: int):
     """f(q, qd, qdd, q0, l, p, t, xi) -> the entries; cached by expression, so a kernel that is
-    the same in several variants (e.g. elastic_tangent) is lambdified once."""
+    the same in several variants (e.g. potential_tangent) is lambdified once."""
     args = [kin.q, kin.qd, kin.qdd, kin.q0, shape.l, PSYM, kin.t, shape.xi]
     f = sp.lambdify(args, list(entries), "numpy", cse=functools.partial(sp.cse, order="none"))
     return f, n_interior

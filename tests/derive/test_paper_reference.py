@@ -27,25 +27,29 @@ import functools
 
 import numpy as np
 import pytest
-from element_cases import CASES, P, states
+from element_cases import CASES, RESIDUAL_JACOBIANS, SLOT, P, masked, parameters, states
 
 from ancfpipe import _core
 
 sp = pytest.importorskip("sympy")
 
-#: Role of each kernel -> its name in the compiled core (the one place that spells the names).
+#: What the reference computes -> the compiled kernel, found by its role in eq. (5) and its
+#: derivative in the generated tables (the one place that names the kernels).
 KERNEL = {
     "residual": "residual",  # r_e(q, q_dot, q_dd, t), eq. (1)
-    "dr_dq": "jac_q",
-    "dr_dqd": "jac_qd",  # C
-    "dr_dqdd": "jac_qdd",  # M
-    "dr_du": "jac_u",
-    "elastic_force": "elastic_force",  # dU_el/dq = -Q, (A.10)
-    "elastic_tangent": "elastic_tangent",
-    "flow_stiffness": "flow_stiffness",  # K_u = dr/dq - elastic tangent
-    "base_inertia": "base_inertia",  # dr / d(w_b_dd)
+    "dr_dq": RESIDUAL_JACOBIANS["q"],
+    "dr_dqd": RESIDUAL_JACOBIANS["qd"],  # C: d f_nc/dq_dot (only f_nc depends on q_dot)
+    "dr_dqdd": RESIDUAL_JACOBIANS["qdd"],  # M
+    "dr_du": _core.kernel_name("residual", "u"),
+    "dU_dq": _core.kernel_name("potential"),  # dU_el/dq = -Q, (A.10): the potential force
+    "d2U_dq2": _core.kernel_name("potential", "q"),  # its tangent
+    "K_u": _core.kernel_name("nonconservative", "q"),  # K_u = dr/dq - the potential tangent
+    "dr_dwbdd": next(k["name"] for k in _core.kernel_table("curved_flow_base")
+                     if k["role"] == "time_load"),  # dr / d(w_b_dd): the base motion's load
 }
-MATRIX_ROLES = ("dr_dq", "dr_dqd", "dr_dqdd", "elastic_tangent", "flow_stiffness")
+MATRIX_ROLES = ("dr_dq", "dr_dqd", "dr_dqdd", "d2U_dq2", "K_u")
+#: The parameters of Appendix A, in the order appendix_a() takes them.
+APPENDIX_PARAMETERS = ("u", "beta", "Pi0", "d0", "omega", "ex", "ey")
 
 ROUNDOFF = 1e-11  # max |C - reference| <= ROUNDOFF * max |reference|
 T_EVAL = 0.37  # omega t = 6.475: both sin and cos of the base motion clearly non-zero
@@ -78,8 +82,8 @@ def gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
 def appendix_a():
     """Lambdified (interior density per unit x, outflow term) in the element coordinates.
 
-    Both take (q, qd, qdd, q0, p, wd, wdd, n, dn, ddn): p the kernels' parameter slots
-    [u, beta, Pi0, d0, omega, ex, ey], wd and wdd the base velocity and acceleration along e,
+    Both take (q, qd, qdd, q0, p, wd, wdd, n, dn, ddn): p the values of
+    APPENDIX_PARAMETERS [u, beta, Pi0, d0, omega, ex, ey], wd and wdd the base velocity and acceleration along e,
     n, dn, ddn the shape-function values at the point. Each returns, concatenated: the residual
     (8), d/dq, d/dq_dot, d/dq_dd (64 each), d/du (8), d/d(w_b_dd) (8), and for the interior
     also dU_el/dq (8) and its Hessian (64).
@@ -145,39 +149,28 @@ def reference(y, ref, p, rule, t: float = T_EVAL) -> dict[str, np.ndarray]:
     interior_f, outflow_f = appendix_a()
     x, w = rule
     q0, l = ref[:8], ref[8]
-    d0, omega = p[3], p[4]
+    d0, omega = p[SLOT["d0"]], p[SLOT["omega"]]
     wd, wdd = d0 * omega * np.cos(omega * t), -d0 * omega**2 * np.sin(omega * t)
-    common = (*y, q0, p, wd, wdd)
+    common = (*y, q0, [p[SLOT[name]] for name in APPENDIX_PARAMETERS], wd, wdd)
     total = _stack(interior_f(*common, *hermite(x, l)), x.size) @ (w * l)
     ends = [np.asarray(outflow_f(*common, *(a[:, 0] for a in hermite(xi, l))), dtype=float)
             for xi in (1.0, 0.0)]
     total[:ends[0].size] += ends[0] - ends[1]
     out, k = {}, 0
     for role, size in (("residual", 8), ("dr_dq", 64), ("dr_dqd", 64), ("dr_dqdd", 64),
-                       ("dr_du", 8), ("base_inertia", 8), ("elastic_force", 8),
-                       ("elastic_tangent", 64)):
+                       ("dr_du", 8), ("dr_dwbdd", 8), ("dU_dq", 8), ("d2U_dq2", 64)):
         out[role] = total[k:k + size].reshape(8, 8) if size == 64 else total[k:k + size]
         k += size
-    out["flow_stiffness"] = out["dr_dq"] - out["elastic_tangent"]
+    out["K_u"] = out["dr_dq"] - out["d2U_dq2"]
     return out
 
 
 # --- cases ------------------------------------------------------------------------------------
 
-def parameters(variant: str) -> np.ndarray:
-    """P with what a variant leaves out set to zero (u = 0 without flow, d0 = 0 without base)."""
-    p = P.copy()
-    if "noflow" in variant:
-        p[0] = 0.0
-    if variant.endswith("none"):
-        p[3] = 0.0
-    return p
-
-
 def roles(variant: str) -> list[str]:
     """Roles the variant defines: d/du needs flow, the base load needs excitation."""
-    out = [r for r in KERNEL if not (r in ("dr_du", "flow_stiffness") and "noflow" in variant)]
-    return [r for r in out if not (r == "base_inertia" and variant.endswith("none"))]
+    out = [r for r in KERNEL if not (r in ("dr_du", "K_u") and "noflow" in variant)]
+    return [r for r in out if not (r == "dr_dwbdd" and variant.endswith("none"))]
 
 
 CASES_OF = {v: (sorted(CASES) if v.startswith("curved") else ["straight"])
@@ -205,10 +198,11 @@ def test_hermite_values_interpolate_nodes_and_slopes():
 
 @pytest.mark.parametrize("variant,case,far,points", PARAMETRISATION)
 def test_kernels_match_appendix_a(variant, case, far, points, rng):
-    """Every kernel of every variant equals the Appendix A expressions, elastic force included."""
+    """Every kernel of every variant equals the Appendix A expressions, the potential force
+    included (U_el: any further potential at its generated default, zero)."""
     ref = CASES[case]
     y = states(ref, rng, far)
-    p = parameters(variant)
+    p = masked(variant)
     rule = gauss(points)
     expect = reference(y, ref, p, rule)
     where = f"{variant}/{case}/{'far' if far else 'near'}/{points} points"
@@ -224,14 +218,12 @@ def test_kernels_match_appendix_a(variant, case, far, points, rng):
 
 
 @pytest.mark.parametrize("case", ["straight", "curved"])
-def test_elastic_force_is_not_trivially_small(case, rng):
+def test_strain_energy_force_is_not_trivially_small(case, rng):
     """The comparison above is meaningful: far from the reference the stretch term dominates
     (Pi0 eps with eps ~ 0.05) and the bending term is still far above round-off."""
     ref = CASES[case]
     y = states(ref, rng, far=True)
-    p = P.copy()
-    full = reference(y, ref, p, gauss(5))["elastic_force"]
-    p[2] = 0.0  # Pi0 = 0: bending only
-    bending = reference(y, ref, p, gauss(5))["elastic_force"]
+    full = reference(y, ref, P, gauss(5))["dU_dq"]
+    bending = reference(y, ref, parameters(P, Pi0=0.0), gauss(5))["dU_dq"]  # Pi0 = 0: bending
     assert np.abs(full).max() > 10.0
     assert 1e-3 * np.abs(full).max() < np.abs(bending).max() < 0.5 * np.abs(full).max()

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from element_cases import CASES, P, rotate, states
+from element_cases import (CASES, DEFAULT, RESIDUAL_JACOBIANS, SLOT, P, masked, parameters,
+                           rotate, states)
 
 from ancfpipe import _core
 
@@ -34,7 +35,10 @@ def fd_jacobian(f, x: np.ndarray) -> np.ndarray:
     return J
 
 
-JACOBIANS = {"jac_q": 0, "jac_qd": 1, "jac_qdd": 2}
+JACOBIANS = {RESIDUAL_JACOBIANS[wrt]: slot for slot, wrt in enumerate(("q", "qd", "qdd"))}
+POTENTIAL_FORCE = _core.kernel_name("potential")
+POTENTIAL_TANGENT = _core.kernel_name("potential", "q")
+MASS = _core.kernel_name("mass", "qdd")
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
@@ -59,14 +63,13 @@ def test_jacobians_match_central_differences(variant, case, far, rng, rule):
         Jfd = fd_jacobian(res, y[slot])
         err = np.abs(J - Jfd).max() / np.abs(J).max()
         assert err <= 1e-6, (name, err)
-    if _core.available(variant, "jac_u"):
+    jac_u = _core.kernel_name("residual", "u")
+    if _core.available(variant, jac_u):
         def res_u(uu):
-            p = P.copy()
-            p[0] = uu
-            return kernel(variant, "residual", *y, ref, p, t, rule)
-        h = 1e-5
-        fd = (res_u(P[0] + h) - res_u(P[0] - h)) / (2 * h)
-        ju = kernel(variant, "jac_u", *y, ref, P, t, rule)
+            return kernel(variant, "residual", *y, ref, parameters(P, u=uu), t, rule)
+        h, u = 1e-5, P[SLOT["u"]]
+        fd = (res_u(u + h) - res_u(u - h)) / (2 * h)
+        ju = kernel(variant, jac_u, *y, ref, P, t, rule)
         assert np.abs(ju - fd).max() <= 1e-6 * np.abs(ju).max()
 
 
@@ -91,13 +94,15 @@ def test_taylor_remainder_slopes(case, rng, rule):
 
 @pytest.mark.parametrize("case", sorted(CASES))
 @pytest.mark.parametrize("phi", [0.0, 0.9, np.pi, -2.5])
-def test_no_elastic_force_in_reference_or_rigid_motion(case, phi, rule):
+def test_no_potential_force_in_reference_or_rigid_motion(case, phi, rule):
+    """The conservative force vanishes in the reference and under any rigid motion (strain and
+    curvature unchanged; every further potential at its generated default)."""
     ref = CASES[case]
     variant = "curved_noflow_none" if case != "straight" else "straight_noflow_none"
     z = np.zeros(8)
     q = rotate(ref[:8], phi, (0.7, -1.3))
-    f = kernel(variant, "elastic_force", q, z, z, ref, P, 0.0, rule)
-    scale = P[2] * ref[8]  # Pi0 times length: the size of a unit-strain force
+    f = kernel(variant, POTENTIAL_FORCE, q, z, z, ref, P, 0.0, rule)
+    scale = P[SLOT["Pi0"]] * ref[8]  # Pi0 times length: the size of a unit-strain force
     assert np.abs(f).max() <= 1e3 * EPS * scale
 
 
@@ -106,7 +111,7 @@ def test_mass_matrix_symmetric_positive_definite(case, rule):
     ref = CASES[case]
     variant = "curved_noflow_none" if case != "straight" else "straight_noflow_none"
     z = np.zeros(8)
-    M = kernel(variant, "jac_qdd", z, z, z, ref, P, 0.0, rule)
+    M = kernel(variant, MASS, z, z, z, ref, P, 0.0, rule)
     np.testing.assert_allclose(M, M.T, rtol=0, atol=10 * EPS * np.abs(M).max())
     assert np.linalg.eigvalsh(M).min() > 0
     ones = np.tile([1.0, 0.0, 0.0, 0.0], 2)  # uniform X translation: u^T M u = element mass
@@ -114,11 +119,11 @@ def test_mass_matrix_symmetric_positive_definite(case, rule):
     np.testing.assert_allclose(ones @ M @ ones, ref[8], rtol=1e-12 if case == "straight" else 1e-4)
 
 
-def test_elastic_tangent_symmetric(rng, rule):
+def test_potential_tangent_symmetric(rng, rule):
     ref = CASES["curved"]
     q, _, _ = states(ref, rng, far=True)
     z = np.zeros(8)
-    K = kernel("curved_noflow_none", "elastic_tangent", q, z, z, ref, P, 0.0, rule)
+    K = kernel("curved_noflow_none", POTENTIAL_TANGENT, q, z, z, ref, P, 0.0, rule)
     np.testing.assert_allclose(K, K.T, rtol=0, atol=1e3 * EPS * np.abs(K).max())
 
 
@@ -130,11 +135,8 @@ def test_specialised_variants_equal_the_general_kernel(case, rng, rule):
     for variant in VARIANTS:
         if not usable(variant, case):
             continue
-        p = P.copy()
-        if "noflow" in variant:
-            p[0] = 0.0
-        if variant.endswith("none"):
-            p[3] = 0.0
+        p = masked(variant)
+        roles = {k["name"]: k for k in _core.kernel_table("curved_flow_base")}
         for name in _core.KERNELS:
             if not _core.available("curved_flow_base", name):
                 continue
@@ -143,9 +145,10 @@ def test_specialised_variants_equal_the_general_kernel(case, rng, rule):
                 special = kernel(variant, name, *y, ref, p, 0.81, rule)
             else:  # a missing kernel must be zero there
                 special = np.zeros_like(general)
-            if name == "jac_u" and "noflow" in variant:
+            k = roles[name]
+            if k["wrt"] == "u" and "noflow" in variant:
                 continue  # derivatives in u are not defined by a variant without u
-            if name == "time_load" and variant.endswith("none"):
+            if k["role"] == "time_load" and variant.endswith("none"):
                 continue  # the load per unit base acceleration is not used without excitation
             scale = max(np.abs(general).max(), 1.0)
             assert np.abs(special - general).max() <= 1e4 * EPS * scale, (variant, name)
@@ -155,9 +158,9 @@ def test_specialised_variants_equal_the_general_kernel(case, rng, rule):
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_residual_is_the_sum_of_the_roles(variant, case, rng, rule):
     """r = M qdd + f_pot(q) + f_nc(q, qd) + b g(p, t) (eq. 5): the kernels by role add up to the
-    derived residual kernel, in every variant; and the Jacobians of the roles are the
-    residual's (jac_q = potential tangent + d f_nc/dq; jac_qd, jac_qdd aliases). Roundoff:
-    the sums reassociate ~100 terms of size |r|."""
+    derived residual kernel, in every variant; and the Jacobians in q of the roles add up to
+    the residual's (jac_q = potential tangent + d f_nc/dq). Every kernel is taken from the
+    variant's table by its role. Roundoff: the sums reassociate ~100 terms of size |r|."""
     if not usable(variant, case):
         pytest.skip("straight kernels need a straight reference")
     ref = CASES[case]
@@ -165,26 +168,31 @@ def test_residual_is_the_sum_of_the_roles(variant, case, rng, rule):
     t = 0.81
     table = {k["name"]: k for k in _core.kernel_table(variant)}
 
-    def role(name):
-        return kernel(variant, name, *y, ref, P, t, rule) if name in table else 0.0
+    def value(name):
+        return kernel(variant, name, *y, ref, P, t, rule)
 
-    total = role("mass") @ y[2] + role("potential_force") + role("nonconservative_force")
-    for name, k in table.items():
-        if k["role"] == "time_load":
-            total = total + role(name) * _core.time_law(variant, name, P, t)
+    parts = [k for k in table.values() if k["role"] != "residual"]  # in the table's order
+    total = np.zeros(8)
+    for k in parts:
+        if k["role"] == "mass":
+            total = total + value(k["name"]) @ y[2]
+        elif k["role"] == "time_load":
+            total = total + value(k["name"]) * _core.time_law(variant, k["name"], P, t)
+        elif k["wrt"] == "none":
+            total = total + value(k["name"])
     r = kernel(variant, "residual", *y, ref, P, t, rule)
     assert np.abs(total - r).max() <= 1e3 * EPS * np.abs(r).max()
-    J = role("potential_tangent") + role("nonconservative_jac_q")
-    Jr = kernel(variant, "jac_q", *y, ref, P, t, rule)
+    J = sum(value(k["name"]) for k in parts if k["wrt"] == "q")
+    Jr = kernel(variant, _core.kernel_name("residual", "q"), *y, ref, P, t, rule)
     assert np.abs(J - Jr).max() <= 1e3 * EPS * np.abs(Jr).max()
     assert all(table[k]["linear"] for k in ("mass", "nonconservative_force",
                                             "nonconservative_jac_q") if k in table)
-    assert not table["potential_force"]["linear"]  # the elastic force is nonlinear
+    assert not table["potential_force"]["linear"]  # the conservative force is nonlinear
 
 
 def test_time_law_is_the_base_acceleration():
     """g(p, t) of the base motion's load = d^2/dt^2 (d0 sin(omega t)) = -d0 omega^2 sin(omega t)."""
-    d0, om = P[3], P[4]
+    d0, om = P[SLOT["d0"]], P[SLOT["omega"]]
     for t in (0.0, 0.37, 1.9):
         g = _core.time_law("curved_flow_base", "time_load", P, t)
         np.testing.assert_allclose(g, -d0 * om**2 * np.sin(om * t), rtol=1e-14, atol=1e-15)
@@ -212,16 +220,17 @@ def strain_energy(q: np.ndarray, ref: np.ndarray, Pi0: float, n: int = 40) -> fl
 
 
 def test_bending_force_is_gradient_of_energy(rng):
-    """Q = -dU_el/dq with U_el of (A.8): no factor 1/2 before the bending term (A.10 slip)."""
+    """Q = -dU_el/dq with U_el of (A.8): no factor 1/2 before the bending term (A.10 slip).
+    The potential force is that of every potential: U_el alone with any further one at its
+    generated default (zero: a term switched off)."""
     ref = CASES["curved"]
     q, _, _ = states(ref, rng, far=True)
     x, w = np.polynomial.legendre.leggauss(40)
     rule40 = ((x + 1) / 2, w / 2)
     z = np.zeros(8)
     for Pi0 in (0.0, 1e4):  # Pi0 = 0 isolates the bending term
-        p = P.copy()
-        p[2] = Pi0
-        f = kernel("curved_noflow_none", "elastic_force", q, z, z, ref, p, 0.0, rule40)
+        p = parameters(P, Pi0=Pi0)
+        f = kernel("curved_noflow_none", POTENTIAL_FORCE, q, z, z, ref, p, 0.0, rule40)
         g = fd_jacobian(lambda qq: np.array([strain_energy(qq, ref, Pi0)] * 8), q)[0]
         np.testing.assert_allclose(f, g, rtol=0, atol=1e-6 * np.abs(f).max())
 
@@ -235,9 +244,8 @@ def test_curvature_sign(rule):
     R = 2 / (3 * np.pi)
     # kappa = -1/R against kappa0 = +1/R: U = (2/R)^2/2 * l (Hermite arcs: to 1e-3)
     np.testing.assert_allclose(e_signed, 0.5 * (2 / R) ** 2 * ref[8], rtol=2e-3)
-    p = P.copy()
-    p[2] = 0.0
-    f = kernel("curved_noflow_none", "elastic_force", mirror[:8], z, z, ref, p, 0.0, rule)
+    p = parameters(P, Pi0=0.0)
+    f = kernel("curved_noflow_none", POTENTIAL_FORCE, mirror[:8], z, z, ref, p, 0.0, rule)
     assert np.abs(f).max() > 1.0 / R  # clearly loaded
 
 
@@ -258,12 +266,11 @@ def test_parameters_bind_by_generated_name():
     from ancfpipe.errors import InputError
     from ancfpipe.model import Parameters
 
-    names = [name for name, _, _ in _core.parameters()]
     p = Parameters(u=6.3, beta=0.5, d0=0.02, omega=17.5, direction=(0.6, 0.8))
     vec = p.vector()
     expect = {"u": 6.3, "beta": 0.5, "Pi0": 1e4, "d0": 0.02, "omega": 17.5, "ex": 0.6, "ey": 0.8}
-    assert {n: vec[i] for i, n in enumerate(names)} == expect
-    np.testing.assert_array_equal(vec, P)  # the element cases' slot order is the table's
+    assert {n: vec[i] for n, i in SLOT.items()} == DEFAULT | expect  # any further: its default
+    np.testing.assert_array_equal(vec, P)  # the element cases bind by the same names
     assert p.replace(u=2.0).u == 2.0 and p.replace(u=2.0).extra == ()
     with pytest.raises(InputError, match=r"parameters\.k_x: is not a parameter.*regenerate"):
         p.replace(k_x=1.0).vector()
