@@ -4,8 +4,10 @@
 Two references, both integrated with the same Gauss rule as the C:
 
 1. An *independent* residual written straight from the energies in the 8 nodal coordinates:
-   T = kinetic(v_P, v_F), U_el = strain_energy(r', r'', ref) of ``derive.energies`` with
-   r' = S' q, v_P = S q_dot + w_b_dot(t), v_F = v_P + U r'/|r0'|, differentiated with
+   T = kinetic(v_P, v_F), V = the sum of every entry of ``energies.POTENTIALS`` and D of every
+   entry of ``energies.DISSIPATIONS``, each density evaluated at the point quantities written
+   in coordinates (r = S q, r' = S' q, r'' = S'' q, v = S q_dot, r_dot' = S' q_dot), with
+   v_P = S q_dot + w_b_dot(t), v_F = v_P + U r'/|r0'|, differentiated with
    ``sympy.diff`` by the coordinates themselves (no chain rule through point quantities, no
    variant specialisation: the general curved/flow/base model, evaluated with u = 0 or d0 = 0
    for the specialised variants). It keeps the base-velocity terms that the derivation drops
@@ -112,14 +114,17 @@ def independent_reference():
     q, qd, qdd, X = (sp.Matrix(c) for c in (kin.q, kin.qd, kin.qdd, kin.q0))
     t = kin.t
     rp, rpp = Sp * q, Spp * q
-    ref = energies.Reference(Sp * X, Spp * X)
+    ref = energies.Reference(Sp * X, Spp * X, S * X)
     jac = sp.sqrt(((Sp * X).T * (Sp * X))[0, 0])  # ds0/dx = |r0'| = sqrt(g0)
     wb = d0 * sp.sin(omega * t) * sp.Matrix([ex, ey])
     wb_dot = wb.diff(t)
     vP = S * qd + wb_dot
     vF = vP + energies.U * rp / jac
     T = energies.kinetic(vP, vF)  # U eliminated: beta U -> u sqrt(beta), beta U^2 -> u^2
-    U_el = energies.strain_energy(rp, rpp, ref)
+    point = energies.Point(S * q, ref.r, rp, rpp, S * qd, Sp * qd, kin.green_strain(rp, ref.g0),
+                           kin.signed_curvature(rp, rpp), ref.kappa0)
+    V = sp.Add(*(e.density(point) for e in energies.POTENTIALS))  # U_el (A.8) and any other
+    D = sp.Add(*(e.density(point) for e in energies.DISSIPATIONS))
     assert energies.U not in T.free_symbols
 
     def total_time_derivative(F):
@@ -127,7 +132,7 @@ def independent_reference():
                 + sum(F.diff(a) * b for a, b in zip(kin.qd, kin.qdd)) + F.diff(t))
 
     dens = sp.Matrix([total_time_derivative(T.diff(kin.qd[i])) - T.diff(kin.q[i])
-                      + U_el.diff(kin.q[i]) for i in range(8)]) * jac
+                      + V.diff(kin.q[i]) + D.diff(kin.qd[i]) for i in range(8)]) * jac
     flux = u * sp.sqrt(beta) * S.T * vP + u**2 * S.T * rp / jac  # beta U S^T v_F
 
     def outputs(vec):
