@@ -244,10 +244,9 @@ def variant_file(variant: lagrange.Variant, banner: str, derive_hash: str):
 
 def kernel_info(k: lagrange.KernelExpr, function: str) -> str:
     """One ap_kernel_info initialiser: the kernel's role, output size and flags (C)."""
-    alias = f'"{k.alias}"' if k.alias else "NULL"
     param = next(p.c_enum for p in PARAMS if p.name == k.param) if k.param else "-1"
     law = law_function(k.law) if k.law else "NULL"
-    return (f'{{.name = "{k.name}", .alias = {alias}, .role = AP_ROLE_{k.role.upper()}, '
+    return (f'{{.name = "{k.name}", .role = AP_ROLE_{k.role.upper()}, '
             f".wrt = AP_WRT_{k.wrt.upper()}, .param = {param},\n     .size = {k.size}, "
             f".linear = {int(k.linear)}, .fn = {function}, .law = {law}}}")
 

@@ -26,7 +26,6 @@ STRUCTS: dict[str, str] = {
         double default_value; /* bound when none is given (0: term off) */""",
     "ap_kernel_info": """
         const char *name; /* kernel name, e.g. potential_force */
-        const char *alias; /* former name while the role holds one term, or NULL */
         int role; /* AP_ROLE_*: its place in eq. (5) */
         int wrt; /* AP_WRT_*: what it differentiates by */
         int param; /* parameter slot for AP_WRT_PARAM, else -1 */

@@ -153,14 +153,14 @@ def _audit(g: lagrange.Terms, table: dict) -> list[str]:
     for num, tex, name, roles in rows:
         ks = ", ".join(f"`{n}`" for r in roles for n in by_role[r]) or "none (vanishes)"
         out.append(f"| {num} | {tex} | {name} | {', '.join(roles) or '-'} | {ks} |")
-    out += ["", "| role | kernel | (alias) | d/d | outputs | linear | C functions |",
-            "|---|---|---|---|---|---|---|"]
+    out += ["", "| role | kernel | d/d | outputs | linear | C functions |",
+            "|---|---|---|---|---|---|"]
     for role, doc in lagrange.ROLES:
         for n in by_role[role]:
             k = kernels[n]
             wrt = k.param if k.wrt == "param" else k.wrt
-            out.append(f"| {role} | `{n}` | {f'`{k.alias}`' if k.alias else ''} | {wrt} | "
-                       f"{k.size} | {'yes' if k.linear else 'no'} | {_functions(table, n)} |")
+            out.append(f"| {role} | `{n}` | {wrt} | {k.size} | {'yes' if k.linear else 'no'} | "
+                       f"{_functions(table, n)} |")
     out += ["", "Time laws (`lagrange.LAWS`, C `ap_law_<name>` in `ap_registry.c`): "
             + "; ".join(f"`{law.name}`: $g = {_tex(law.expr)}$ ({law.doc})"
                         for law in lagrange.LAWS) + ".", "",

@@ -252,8 +252,8 @@ class KernelExpr:
     """One kernel: interior integrand (per unit x) and boundary contributions, all 8 or 8x8.
 
     role, wrt: its place in eq. (5) (ROLES, WRT); param: the parameter of wrt = "param";
-    alias: its former physical name while the role holds one term; law: the time law of a
-    time_load kernel (the load is the kernel's output times law(p, t)).
+    law: the time law of a time_load kernel (the load is the kernel's output times law(p, t)).
+    A kernel has one name, the generated one: the runtime and the tests find it by role.
     """
 
     name: str
@@ -264,7 +264,6 @@ class KernelExpr:
     interior: sp.Matrix
     end: sp.Matrix  # at x = l
     start: sp.Matrix  # at x = 0
-    alias: str | None = None
     param: str | None = None
     law: Law | None = None
 
@@ -323,8 +322,6 @@ def kernels(variant: Variant) -> tuple[KernelExpr, ...]:
     start = fix(terms.outflow_momentum_start)
     zero8, zero64 = sp.zeros(8, 1), sp.zeros(8, 8)
     tangent = jacobian(potential, kin.q)
-    only = [e.name for e in energies.POTENTIALS] == ["elastic"]  # the strain energy alone
-    conservative_flow = not energies.DISSIPATIONS  # the non-conservative role is the flow alone
 
     out = [
         KernelExpr("residual", "residual", "none",
@@ -335,24 +332,24 @@ def kernels(variant: Variant) -> tuple[KernelExpr, ...]:
                    jacobian(inertial + terms.dissipation_force, kin.q) + tangent,
                    jacobian(end, kin.q), jacobian(start, kin.q)),
         KernelExpr("mass", "mass", "qdd", "M = dr/dq_dd: the constant mass matrix", "(3)",
-                   jacobian(inertial, kin.qdd), zero64, zero64, alias="jac_qdd"),
+                   jacobian(inertial, kin.qdd), zero64, zero64),
         KernelExpr("potential_force", "potential", "none",
                    "f_pot = dV/dq = -Q: every conservative force (the only nonlinear term)",
-                   "(A.10)", potential, zero8, zero8, alias="elastic_force" if only else None),
+                   "(A.10)", potential, zero8, zero8),
         KernelExpr("potential_tangent", "potential", "q",
                    "d2V/dq2: symmetric tangent stiffness of the conservative forces", "(9)",
-                   tangent, zero64, zero64, alias="elastic_tangent" if only else None),
+                   tangent, zero64, zero64),
         KernelExpr("nonconservative_force", "nonconservative", "none",
                    "f_nc(q, q_dot): the flow's Coriolis and follower forces", "(3), (A.7)",
                    nonconservative, end, start),
         KernelExpr("nonconservative_jac_q", "nonconservative", "q",
                    "d f_nc/dq = K_u: the flow's (follower) stiffness", "(3)",
                    jacobian(nonconservative, kin.q), jacobian(end, kin.q),
-                   jacobian(start, kin.q), alias="flow_stiffness" if conservative_flow else None),
+                   jacobian(start, kin.q)),
         KernelExpr("nonconservative_jac_qd", "nonconservative", "qd",
                    "d f_nc/dq_dot = dr/dq_dot = C: gyroscopic matrix of the flow", "(3)",
                    jacobian(nonconservative, kin.qd), jacobian(end, kin.qd),
-                   jacobian(start, kin.qd), alias="jac_qd"),
+                   jacobian(start, kin.qd)),
     ]
     if variant.flow:
         out.append(KernelExpr("jac_u", "residual", "param", "dr/du: for continuation in the "
@@ -362,8 +359,7 @@ def kernels(variant: Variant) -> tuple[KernelExpr, ...]:
     if variant.specialise(law.expr) != 0:
         out.append(KernelExpr("time_load", "time_load", "none",
                               "b = dr/d(w_b_dd) e: load per unit base acceleration along e",
-                              "(A.5)", _base_direction(terms), zero8, zero8,
-                              alias="base_inertia", law=law))
+                              "(A.5)", _base_direction(terms), zero8, zero8, law=law))
     out = tuple(k for k in out if not _is_zero(k))
     for k in out:
         assert k.role != "mass" or k.constant, "the mass matrix must be constant"

@@ -71,36 +71,33 @@ cdef str _wrt_label(const ap_kernel_info *k):
 
 
 def kernel_table(str variant):
-    """The variant's kernels as dicts: name, alias, role, wrt, size, linear, law (C name)."""
+    """The variant's kernels as dicts: name, role, wrt, size, linear, law (has a time law)."""
     cdef const ap_variant *v = ap_variants[_variant_index(variant)]
     cdef int i
     out = []
     for i in range(v.nkernels):
         k = &v.kernels[i]
-        out.append({"name": k.name.decode(), "alias": k.alias.decode() if k.alias else None,
-                    "role": ap_role_names[k.role].decode(), "wrt": _wrt_label(k),
+        out.append({"name": k.name.decode(), "role": ap_role_names[k.role].decode(),
+                    "wrt": _wrt_label(k),
                     "size": k.size, "linear": bool(k.linear), "law": k.law != NULL})
     return out
 
 
 def _registry_names():
-    """Every kernel name in the registry (first seen first), {alias: name} and
-    {(role, wrt): name} (time loads excepted: a role may hold several)."""
-    names, aliases, by_role = [], {}, {}
+    """Every kernel name in the registry (first seen first) and {(role, wrt): name} (time
+    loads excepted: a role may hold several)."""
+    names, by_role = [], {}
     for v in variant_names():
         for k in kernel_table(v):
             if k["name"] not in names:
                 names.append(k["name"])
-            if k["alias"]:
-                aliases[k["alias"]] = k["name"]
             if k["role"] != "time_load":
                 assert by_role.setdefault((k["role"], k["wrt"]), k["name"]) == k["name"]
-    return tuple(names), aliases, by_role
+    return tuple(names), by_role
 
 
-KERNELS, ALIASES, _BY_ROLE = _registry_names()
-_COLUMN = {name: i for i, name in enumerate(KERNELS)} | {
-    a: KERNELS.index(n) for a, n in ALIASES.items()}
+KERNELS, _BY_ROLE = _registry_names()
+_COLUMN = {name: i for i, name in enumerate(KERNELS)}
 
 
 def kernel_name(str role, str wrt="none"):
@@ -114,24 +111,23 @@ def kernel_name(str role, str wrt="none"):
 
 
 cdef const ap_kernel_info *_find(const ap_variant *v, str name):
-    """The variant's kernel of that name or alias, or NULL (identically zero there)."""
+    """The variant's kernel of that name, or NULL (identically zero there)."""
     cdef int i
     for i in range(v.nkernels):
-        if v.kernels[i].name.decode() == name or (
-                v.kernels[i].alias != NULL and v.kernels[i].alias.decode() == name):
+        if v.kernels[i].name.decode() == name:
             return &v.kernels[i]
     return NULL
 
 
-_LOOKUP = {}  # (variant, kernel name or alias) -> (variant index, table index or -1)
+_LOOKUP = {}  # (variant, kernel name) -> (variant index, table index or -1)
 
 
 cdef const ap_kernel_info *_lookup(str variant, str kernel) except? NULL:
-    """The kernel (name or alias) of a variant, or NULL if it has none; KeyError if unknown."""
+    """The kernel (by name) of a variant, or NULL if it has none; KeyError if unknown."""
     key = (variant, kernel)
     if key not in _LOOKUP:
         if kernel not in _COLUMN:
-            raise KeyError(f"unknown kernel {kernel!r}; known: {KERNELS} and aliases {ALIASES}")
+            raise KeyError(f"unknown kernel {kernel!r}; known: {KERNELS}")
         vi = _variant_index(variant)
         k = _find(ap_variants[vi], kernel)
         _LOOKUP[key] = (vi, -1 if k == NULL else k - ap_variants[vi].kernels)
@@ -140,13 +136,13 @@ cdef const ap_kernel_info *_lookup(str variant, str kernel) except? NULL:
 
 
 def available(str variant, str kernel):
-    """True if the variant has the kernel (by name or alias; a missing one is zero)."""
+    """True if the variant has the kernel (by name; a missing one is zero)."""
     return _lookup(variant, kernel) != NULL
 
 
 def element_kernel(str variant, str kernel, double[::1] q, double[::1] qd, double[::1] qdd,
                    double[::1] ref, double[::1] p, double t, double[::1] x, double[::1] w):
-    """Evaluate one kernel (name or alias) of one element. Returns 8 or (8, 8)."""
+    """Evaluate one kernel (by name) of one element. Returns 8 or (8, 8)."""
     cdef const ap_kernel_info *k = _lookup(variant, kernel)
     if k == NULL:
         raise KeyError(f"variant {variant} has no {kernel} (identically zero)")
@@ -357,7 +353,7 @@ cdef class Assembly:
 
     def vector(self, str kernel, double[::1] q, double[::1] qd=None, double[::1] qdd=None,
                double t=0.0):
-        """An assembled vector kernel by name or alias (e.g. residual, potential_force), (n,)."""
+        """An assembled vector kernel by name (e.g. residual, potential_force), (n,)."""
         cdef const ap_kernel_info **ks = self._column(kernel, 8)
         q, qd, qdd = self._states(q, qd, qdd)
         out = np.zeros(self.n)
@@ -367,7 +363,7 @@ cdef class Assembly:
 
     def matrix(self, str kernel, double[::1] q=None, double[::1] qd=None, double[::1] qdd=None,
                double t=0.0):
-        """An assembled matrix kernel by name or alias (e.g. mass, jac_q), (n, n)."""
+        """An assembled matrix kernel by name (e.g. mass, jac_q), (n, n)."""
         cdef const ap_kernel_info **ks = self._column(kernel, 64)
         q, qd, qdd = self._states(q, qd, qdd)
         out = np.zeros((self.n, self.n))
@@ -422,7 +418,7 @@ cdef class Assembly:
 
     cdef const ap_kernel_info **_column(self, str kernel, int size) except NULL:
         if kernel not in _COLUMN:
-            raise KeyError(f"unknown kernel {kernel!r}; known: {KERNELS} and aliases {ALIASES}")
+            raise KeyError(f"unknown kernel {kernel!r}; known: {KERNELS}")
         cdef const ap_kernel_info **ks = &self.col[_COLUMN[kernel] * self.n_el]
         cdef int e
         for e in range(self.n_el):

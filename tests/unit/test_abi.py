@@ -36,9 +36,11 @@ def test_built_module_matches_the_committed_c():
 
 
 def test_compiled_kernel_tables_are_the_manifest_tables():
-    """Per variant, the compiled kernels (names) are those MANIFEST.json lists, and each
-    alias names a kernel of the same variant."""
+    """Per variant, the compiled kernels (names) are those MANIFEST.json lists, each with a
+    role, derivative and size of the contract; each (role, derivative) but a time load's names
+    one kernel in the whole registry (what ``_core.kernel_name`` looks up)."""
     table = manifest()["variants"]
+    wrt = set(_core.WRT) - {"param"} | {name for name, _, _ in _core.parameters()}
     assert sorted(_core.variant_names()) == sorted(table)
     for v in _core.variant_names():
         kernels = _core.kernel_table(v)
@@ -46,8 +48,10 @@ def test_compiled_kernel_tables_are_the_manifest_tables():
         for k in kernels:
             assert k["role"] in _core.ROLES and k["size"] in (8, 64)
             assert (k["role"] == "time_load") == k["law"], (v, k["name"])
-            if k["alias"]:
-                assert _core.available(v, k["alias"]) and _core.ALIASES[k["alias"]] == k["name"]
+            assert k["wrt"] in wrt, (v, k["name"])
+            if k["role"] != "time_load":
+                assert _core.kernel_name(k["role"], k["wrt"]) == k["name"], (v, k["name"])
+            assert "alias" not in k  # one name per kernel: the generated one
 
 
 def test_the_build_compiles_every_generated_source_through_one_file():
