@@ -66,8 +66,8 @@ def numpy_rhs(model: Model):
     f = model.free
     M = model.mass()[np.ix_(f, f)]
     cho = sla.cho_factor(M)
-    C = model.gyroscopic()[np.ix_(f, f)]
-    K = model.flow_stiffness()
+    C = model.nonconservative_damping()[np.ix_(f, f)]
+    K = model.nonconservative_stiffness()
     load = K[np.ix_(f, model.dofmap.fixed)] @ model.dofmap.fixed_values
     K = K[np.ix_(f, f)]
     qfull = model.q0.copy()

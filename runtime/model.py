@@ -186,23 +186,25 @@ class Model:
         """M (constant), full coordinates."""
         return self._mass
 
-    def gyroscopic(self, q: np.ndarray | None = None) -> np.ndarray:
-        """C = d f_nc/d qd at q (default the reference; constant for the flow), full coordinates."""
+    def nonconservative_damping(self, q: np.ndarray | None = None) -> np.ndarray:
+        """d f_nc/d qd at q (default the reference), full coordinates: the flow's gyroscopic
+        matrix C in the paper's model (constant), and any dissipation's damping."""
         return self._asm.part("nonconservative", "qd", self.q0 if q is None else q)
 
-    def flow_stiffness(self, q: np.ndarray | None = None) -> np.ndarray:
-        """K_u = d f_nc/dq at q (default the reference; constant for the flow), full coordinates."""
+    def nonconservative_stiffness(self, q: np.ndarray | None = None) -> np.ndarray:
+        """d f_nc/dq at q (default the reference), full coordinates: the flow's (follower)
+        stiffness K_u in the paper's model (constant)."""
         return self._asm.part("nonconservative", "q", self.q0 if q is None else q)
 
-    def elastic_force(self, q: np.ndarray) -> np.ndarray:
+    def potential_force(self, q: np.ndarray) -> np.ndarray:
         """f_pot(q): every conservative force (dU_el/dq in the paper's model), full coordinates."""
         return self._asm.part("potential", "none", q)
 
-    def elastic_tangent(self, q: np.ndarray) -> np.ndarray:
+    def potential_tangent(self, q: np.ndarray) -> np.ndarray:
         """d f_pot / dq, full coordinates (symmetric)."""
         return self._asm.part("potential", "q", q)
 
-    def base_inertia(self) -> np.ndarray:
+    def time_load(self) -> np.ndarray:
         """b: the time loads per unit of their time law, summed (one, the base motion's load
         per unit base acceleration along e, in the paper's model); zeros without one."""
         return sum(self._asm.time_load_vectors().values(), np.zeros(self.pipe.n_coords))
@@ -258,7 +260,7 @@ class Model:
             self._mass_chol = _band_cholesky(to_band(M, kb, upper=True), self.gauss_points)
         bands = ()
         if self._asm.has_nc and self._asm.nc_linear:  # f_nc = K q + C qd: from band storage
-            K, C = self.flow_stiffness(), self.gyroscopic()
+            K, C = self.nonconservative_stiffness(), self.nonconservative_damping()
             fixed = self.dofmap.fixed
             load = (K[np.ix_(f, fixed)] @ self.dofmap.fixed_values if fixed.size
                     else np.zeros(f.size))

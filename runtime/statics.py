@@ -142,7 +142,7 @@ def tangent_and_scale(model: Model, q_free: np.ndarray) -> tuple[np.ndarray, flo
     part in the cancellation too). Dimensionless force.
     """
     q = model.full(q_free)
-    K = model.flow_stiffness() + model.elastic_tangent(q)
+    K = model.nonconservative_stiffness() + model.potential_tangent(q)
     free = model.free
     rows = K[free]
     scale = float((np.abs(rows) @ np.abs(q)).max()) if free.size else 1.0

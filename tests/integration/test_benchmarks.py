@@ -97,7 +97,7 @@ def test_fig8a_linear_frequency_response_peaks():
 
     m, q, _ = l_pipe_u5()
     M, C, K = m.linearised(q)
-    b = m.base_inertia()[m.free]
+    b = m.time_load()[m.free]
     ix = int(np.searchsorted(m.free, 4 * m.pipe.tip_node))
     om = np.arange(5.0, 100.0, 0.05)
     amp = np.array([abs(np.linalg.solve(K - w * w * M + 1j * w * C, b * w * w)[ix]) for w in om])

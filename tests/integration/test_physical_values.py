@@ -66,7 +66,7 @@ def linear_response(model: Model, q: np.ndarray, omega: float, d0: float) -> np.
     (K - omega^2 M + i omega C) X = b d0 omega^2 (eqs. 5, 8)."""
     model.set(u=SWEEP_U, omega=omega)
     M, C, K = model.linearised(q)
-    b = model.base_inertia()[model.free]
+    b = model.time_load()[model.free]
     return np.linalg.solve(K - omega**2 * M + 1j * omega * C, b * d0 * omega**2)
 
 
