@@ -218,9 +218,14 @@ class Model:
         """f_pot(q) + f_nc(q, 0) on the free coordinates (eq. 7)."""
         return self._asm.force(self.full(q_free))[self._free]
 
+    def static_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """d(f_pot + f_nc(q, 0))/dq at full coordinates q, all rows and columns: the static
+        tangent (K_u + K_T(q) in the paper's model, eq. 9) before the supports."""
+        return self._asm.force_jacobian(q, wrt="q")
+
     def static_tangent(self, q_free: np.ndarray) -> np.ndarray:
         """d(static residual)/dq = K_u + K_T(q) on the free coordinates (eq. 9)."""
-        K = self._asm.force_jacobian(self.full(q_free), wrt="q")
+        K = self.static_jacobian(self.full(q_free))
         return K[np.ix_(self._free, self._free)]
 
     def static_du(self, q_free: np.ndarray) -> np.ndarray:

@@ -136,13 +136,14 @@ def solve_tangent(K: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def tangent_and_scale(model: Model, q_free: np.ndarray) -> tuple[np.ndarray, float]:
-    """(K_u + K_T on the free coordinates, force scale s = max_i sum_j |K_ij| |q_j|).
+    """(the static tangent on the free coordinates, force scale s = max_i sum_j |K_ij| |q_j|).
 
-    Rows i are the free coordinates, columns j all coordinates (the clamp's fixed ones take
-    part in the cancellation too). Dimensionless force.
+    The tangent is the model's own at q (``Model.static_jacobian``: K_u + K_T(q) in the
+    paper's model, eq. 9). Rows i are the free coordinates, columns j all coordinates (the
+    clamp's fixed ones take part in the cancellation too). Dimensionless force.
     """
     q = model.full(q_free)
-    K = model.nonconservative_stiffness() + model.potential_tangent(q)
+    K = model.static_jacobian(q)
     free = model.free
     rows = K[free]
     scale = float((np.abs(rows) @ np.abs(q)).max()) if free.size else 1.0
