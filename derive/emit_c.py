@@ -236,7 +236,9 @@ def variant_file(variant: lagrange.Variant, banner: str, derive_hash: str):
     parts.append(
         f"const ap_variant ap_{variant.name} = {{\n    .name = \"{variant.name}\",\n"
         f"    .curved = {int(variant.curved)}, .flow = {int(variant.flow)}, "
-        f".base = {int(variant.base)},\n    .nparam = AP_NPARAM, .params = ap_params,\n"
+        f".base = {int(variant.base)},\n"
+        f"    .static_even_u = {int(lagrange.static_even_in_u(variant))},\n"
+        f"    .nparam = AP_NPARAM, .params = ap_params,\n"
         f"    .nkernels = {len(ks)}, .kernels = ap_{variant.name}_kernels,\n"
         f"    .derive_hash = \"{derive_hash}\",\n}};\n")
     return "\n".join(parts), lowered, have

@@ -38,6 +38,7 @@ STRUCTS: dict[str, str] = {
         int curved; /* reference: curved (1) or straight with g0 = 1 (0) */
         int flow; /* u kept (1) or set to 0 (0) */
         int base; /* d0 kept (1) or set to 0 (0) */
+        int static_even_u; /* 1: the static residual f_pot(q) + f_nc(q, 0) is even in u (derived) */
         int nparam; /* length of p */
         const ap_param *params; /* p's slots, in order */
         int nkernels; /* length of kernels */

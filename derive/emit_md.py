@@ -166,8 +166,20 @@ def _audit(g: lagrange.Terms, table: dict) -> list[str]:
                         for law in lagrange.LAWS) + ".", "",
             "`linear`: a matrix constant in the state, or a force linear in $(q, \\dot q)$ "
             "with no constant part; the runtime then steps $f_{nc} = K q + C\\dot q$ from "
-            "band storage (`runtime/_core.pyx`, `FirstOrder`).", ""]
+            "band storage (`runtime/_core.pyx`, `FirstOrder`).", "",
+            "Static residual $f_{pot}(q) + f_{nc}(q, 0)$ even in $u$ (`static_even_u` of each "
+            "variant, `lagrange.static_even_in_u`: $r(q, u) - r(q, -u) = 0$ at rest, "
+            "symbolically): " + _even_variants() + ". Where it is, the runtime continues a "
+            "static path in $|u|$ (`statics.path`); elsewhere at the signed $u$.", ""]
     return out
+
+
+def _even_variants() -> str:
+    """Which variants have a static residual even in u, in words."""
+    odd = [v.name for v in lagrange.VARIANTS if not lagrange.static_even_in_u(v)]
+    if not odd:
+        return "every variant"
+    return "every variant but " + ", ".join(f"`{name}`" for name in odd)
 
 
 def derivation_md(banner: str, counts: dict, table: dict) -> str:

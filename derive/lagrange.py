@@ -369,6 +369,31 @@ def kernels(variant: Variant) -> tuple[KernelExpr, ...]:
     return out
 
 
+# q_dot = q_dd = 0 in the point quantities and the coordinates: the state at rest of eq. (7)
+STATE_AT_REST = {s: 0 for s in (*v, *rpd, *acc, *kin.qd, *kin.qdd)}
+
+
+def even_in(expr: sp.Expr, sym: sp.Symbol) -> bool:
+    """expr(sym) - expr(-sym) == 0 identically (after expansion)."""
+    if sym not in expr.free_symbols:
+        return True
+    return sp.expand(expr - expr.xreplace({sym: -sym})) == 0
+
+
+@lru_cache(maxsize=None)
+def static_even_in_u(variant: Variant) -> bool:
+    """Whether the static residual r(q, u) = f_pot(q) + f_nc(q, 0) of eq. (7) is even in u:
+    r(q, u) - r(q, -u) == 0 at rest (q_dot = q_dd = 0), checked on every interior and boundary
+    part of the force kernels of the potential and non-conservative roles (the time loads do
+    not enter the statics). Then the equilibria at -u are those at u, and the runtime may
+    continue a static path in |u| (generated: ap_variant.static_even_u). True in the paper's
+    model: the flow enters the statics as u^2 (centrifugal and follower terms), its Coriolis
+    part u sqrt(beta) only with q_dot."""
+    parts = [m for k in kernels(variant) if k.role in ("potential", "nonconservative")
+             and k.wrt == "none" for m in (k.interior, k.end, k.start)]
+    return all(even_in(e.xreplace(STATE_AT_REST), u) for m in parts for e in m)
+
+
 def roles_of(density: sp.Matrix) -> tuple[str, ...]:
     """The roles of eq. (5) that a density of the kinetic terms of eq. (1) feeds, by the split
     kernels() makes: mass (terms in a), nonconservative (what is left at rest: a = w_b_dd = 0)

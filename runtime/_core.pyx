@@ -47,6 +47,12 @@ def derive_hash():
     return ap_variants[0].derive_hash.decode()
 
 
+def static_even_in_u(str variant):
+    """True if the variant's static residual f_pot(q) + f_nc(q, 0) is even in u (derived in
+    derive/lagrange.py, generated into the variant table): the statics at -u are those at u."""
+    return bool(ap_variants[_variant_index(variant)].static_even_u)
+
+
 def find_variant(bint curved, bint flow, bint base):
     """Name of the variant with these flags (reference curved; u kept; d0 kept)."""
     for i in range(AP_NVARIANTS):

@@ -228,6 +228,13 @@ class Model:
         K = self.static_jacobian(self.full(q_free))
         return K[np.ix_(self._free, self._free)]
 
+    @property
+    def static_even_in_u(self) -> bool:
+        """The static residual is even in u for the kernels a u != 0 runs on (the generated
+        variant flag, derived in derive/lagrange.py): the equilibria at -u are those at u."""
+        return all(_core.static_even_in_u(_core.find_variant(c, True, self.base))
+                   for c in {bool(c) for c in self.pipe.curved})
+
     def static_du(self, q_free: np.ndarray) -> np.ndarray:
         """d(static residual)/du at fixed q, from the generated jac_u kernel (free coordinates)."""
         if not self.flow:

@@ -304,23 +304,30 @@ def continuation(model: Model, targets: Sequence[float], u_step: float = D.U_STE
                  min_step: float = 1e-5,
                  progress: Callable[[float], None] | None = None,
                  start_converged: bool = False) -> StaticPath:
-    """Follow the equilibrium from (u_start, q_start) through increasing target velocities.
+    """Follow the equilibrium from (u_start, q_start) through increasing target velocities,
+    or through decreasing ones when every target is below u_start.
 
     The step in u is at most ``u_step``, halved when Newton fails, and the predictor is the
     path tangent dq/du = -K^-1 dR/du (docs/model.md row 10: a jump of 1 in u fails near u = 9).
-    The model's u is left at the last target. Raises ComputationError if Newton fails at
-    u_start, stalls at round-off above ``tol`` (halving cannot help), or the step collapses
-    below ``min_step`` (the path has a fold or divergence point there).
+    The states are returned in the order reached (targets ascending, or descending below
+    u_start). The model's u is left at the last target. Raises ComputationError if Newton
+    fails at u_start, stalls at round-off above ``tol`` (halving cannot help), or the step
+    collapses below ``min_step`` (the path has a fold or divergence point there).
     ``start_converged``: q_start is already an equilibrium at u_start (converged to tol):
-    it is not solved again (targets above u_start only).
+    it is not solved again (targets beyond u_start only).
     """
     targets = np.asarray(sorted(float(t) for t in targets))
-    if targets.size and targets[0] < u_start - 1e-14:
-        raise ValueError(f"targets must be >= u_start = {u_start}")
+    down = bool(targets.size) and targets[-1] < u_start - 1e-14  # all below: continue down
+    if down:
+        targets = targets[::-1]
+    elif targets.size and targets[0] < u_start - 1e-14:
+        raise ValueError(f"targets must be >= u_start = {u_start} (or all below it)")
+    sign = -1.0 if down else 1.0  # the direction of continuation in u
     q = model.q0[model.free].copy() if q_start is None else np.array(q_start, dtype=float)
     u = float(u_start)
     model.set(u=u)
-    if start_converged and q_start is not None and targets.size and targets[0] > u + 1e-12:
+    if (start_converged and q_start is not None and targets.size
+            and sign * (targets[0] - u) > 1e-12):
         last = None  # q_start is an equilibrium at u_start already (a path's point)
     else:
         last = solve(model, q, tol)
@@ -329,11 +336,12 @@ def continuation(model: Model, targets: Sequence[float], u_step: float = D.U_STE
         q = last.q
     states, norms, rels, steps = [], [], [], 0
     for target in targets:
-        h = min(u_step, target - u)
-        while u < target - 1e-14:
-            h = min(h, target - u)
-            u_new = target if target - u - h < 1e-12 else u + h
-            pred = q + (u_new - u) * _path_tangent(model, q) if model.flow and u > 0 else q
+        h = min(u_step, sign * (target - u))
+        while sign * (target - u) > 1e-14:
+            h = min(h, sign * (target - u))
+            u_new = target if sign * (target - u) - h < 1e-12 else u + sign * h
+            pred = (q + (u_new - u) * _path_tangent(model, q) if model.flow and sign * u > 0
+                    else q)
             model.set(u=u_new)
             trial = solve(model, pred, tol)
             if not trial.converged:
@@ -348,7 +356,8 @@ def continuation(model: Model, targets: Sequence[float], u_step: float = D.U_STE
                         f" (continuing from u = {u:.6g}; the step in u was halved to {h:.1e} "
                         "without convergence)",
                         f"the static path has a fold or divergence point near u = {u:.6g}, "
-                        "where no nearby equilibrium is found: ask for u below it")
+                        "where no nearby equilibrium is found: ask for u "
+                        f"{'above' if down else 'below'} it")
                 continue
             q, u, steps, last = trial.q, u_new, steps + 1, trial
             h = min(u_step, 2.0 * h)
@@ -367,25 +376,37 @@ def path(model: Model, us: Sequence[float], u_step: float = D.U_STEP,
          progress: Callable[[float], None] | None = None) -> StaticPath:
     """Static equilibria at ``us``, rows in that order (StaticPath with ``u`` = ``us``).
 
-    The statics depend on u only through u^2 (K_u is quadratic in u), so the path is
-    continued in |u| from 0 (eq. 7). The model is left at the last entry of ``us``.
+    Where the static residual is even in u (``Model.static_even_in_u``, a property the
+    derivation generates: the flow's static terms go with u^2 in the paper's model) the
+    equilibria at -u are those at u and the path is continued in |u| from 0 (eq. 7);
+    otherwise from 0 up through the targets >= 0 and down through the negative ones. The
+    model is left at the last entry of ``us``.
     """
     us = np.asarray(us, dtype=float).ravel()
-    mags = np.abs(us)
-    order = np.argsort(mags, kind="stable")
-    found = continuation(model, mags[order], u_step=u_step, tol=tol, progress=progress)
+    if model.static_even_in_u:
+        branches = [(np.arange(us.size), np.abs(us))]  # mirrored: solved at |u|
+    else:
+        up = us >= 0.0
+        branches = [(np.flatnonzero(up), us[up]), (np.flatnonzero(~up), us[~up])]
     q = np.empty((us.size, model.pipe.n_coords))
     residual, relative = np.empty(us.size), np.empty(us.size)
-    q[order], residual[order], relative[order] = found.q, found.residual, found.relative
+    steps = 0
+    for rows, targets in branches:
+        if not rows.size:
+            continue
+        order = rows[np.argsort(np.abs(targets), kind="stable")]  # the order reached from 0
+        found = continuation(model, targets, u_step=u_step, tol=tol, progress=progress)
+        q[order], residual[order], relative[order] = found.q, found.residual, found.relative
+        steps += found.steps
     if us.size:
         model.set(u=float(us[-1]))
-    return StaticPath(us, q, residual, found.steps, relative)
+    return StaticPath(us, q, residual, steps, relative)
 
 
 def equilibrium(model: Model, u: float = 0.0, u_step: float = D.U_STEP,
                 tol: float = D.NEWTON_TOL) -> np.ndarray:
-    """The static equilibrium at u (full coordinates), continued in |u| from u = 0 (the
-    statics depend on u through u^2 only). The model's parameters are as before afterwards."""
+    """The static equilibrium at u (full coordinates), continued from u = 0 (``path``: in |u|
+    where the static residual is even in u). The model's parameters are as before afterwards."""
     with model.at(u=float(u)):
         return path(model, [float(u)], u_step, tol).q[0]
 
