@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ancfpipe import _core
+from ancfpipe.model import TERM_PARAMETERS
 
 #: The generated parameter table (``_core.parameters()``): slot of each name, and defaults.
 SLOT = {name: i for i, (name, _, _) in enumerate(_core.parameters())}
@@ -24,8 +25,13 @@ def parameters(base: np.ndarray | None = None, **values: float) -> np.ndarray:
     return p
 
 
-#: The element cases' parameters (the generated defaults for any further parameter).
+#: The element cases' parameters: the paper's model, any further parameter (a term added in
+#: derive/, docs/extending.md) at its generated default, i.e. that term off.
 P = parameters(u=6.3, beta=0.5, Pi0=1.0e4, d0=0.02, omega=17.5, ex=0.6, ey=0.8)
+#: The same with every further term on (0.7 each), for the checks of the derivation and the
+#: lowering (Jacobians, roles, variants, lambdify): they then test the new term too. Equal to
+#: P in the paper's model.
+P_ALL_TERMS = parameters(P, **{name: 0.7 for name in TERM_PARAMETERS})
 #: The kernels whose output is the residual's derivative by q, qd and qdd: jac_q, and by
 #: eq. (5) d f_nc/dqd (only f_nc depends on qd) and the mass matrix (only M qdd on qdd).
 RESIDUAL_JACOBIANS = {"q": _core.kernel_name("residual", "q"),

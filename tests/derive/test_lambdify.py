@@ -23,7 +23,8 @@ import functools
 
 import numpy as np
 import pytest
-from element_cases import CASES, RESIDUAL_JACOBIANS, SLOT, P, masked, parameters, states
+from element_cases import (CASES, P_ALL_TERMS, RESIDUAL_JACOBIANS, SLOT, P, masked, parameters,
+                           states)
 
 from ancfpipe import _core
 
@@ -181,7 +182,7 @@ def test_kernels_match_independent_reference(variant, case, far, rng, rule):
     Jacobian in q_dot, the mass), and d/du and the time load, against the reference."""
     ref = CASES[case]
     y = states(ref, rng, far)
-    p = masked(variant)
+    p = masked(variant, P_ALL_TERMS)  # every term added in derive/ on
     expect = evaluate_reference(y, ref, p, rule)
     checked = 0
     for what_of, name in INDEPENDENT.items():
@@ -291,11 +292,12 @@ def test_symbolic_kernels_match_compiled_slots(variant):
 
 @pytest.mark.parametrize("variant,case,far", PARAMETRISATION)
 def test_kernels_match_lambdified_derivation(variant, case, far, rng, rule):
-    """Every kernel of every variant equals its lambdified lagrange.kernels expression."""
+    """Every kernel of every variant equals its lambdified lagrange.kernels expression (every
+    term added in derive/ on)."""
     ref = CASES[case]
     y = states(ref, rng, far)
-    expect = evaluate_kernels(variant, y, ref, P, rule)
+    expect = evaluate_kernels(variant, y, ref, P_ALL_TERMS, rule)
     for name, value in expect.items():
-        got = c_kernel(variant, name, y, ref, P, rule)
+        got = c_kernel(variant, name, y, ref, P_ALL_TERMS, rule)
         assert got.shape == value.shape
         assert_close(got, value, f"{variant}/{case}/{'far' if far else 'near'}/{name}")

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from element_cases import (CASES, DEFAULT, RESIDUAL_JACOBIANS, SLOT, P, masked, parameters,
-                           rotate, states)
+from element_cases import (CASES, DEFAULT, P_ALL_TERMS, RESIDUAL_JACOBIANS, SLOT, P, masked,
+                           parameters, rotate, states)
 
 from ancfpipe import _core
 
@@ -57,19 +57,19 @@ def test_jacobians_match_central_differences(variant, case, far, rng, rule):
         def res(x, slot=slot):
             args = list(y)
             args[slot] = x
-            return kernel(variant, "residual", *args, ref, P, t, rule)
+            return kernel(variant, "residual", *args, ref, P_ALL_TERMS, t, rule)
 
-        J = kernel(variant, name, *y, ref, P, t, rule)
+        J = kernel(variant, name, *y, ref, P_ALL_TERMS, t, rule)
         Jfd = fd_jacobian(res, y[slot])
         err = np.abs(J - Jfd).max() / np.abs(J).max()
         assert err <= 1e-6, (name, err)
     jac_u = _core.kernel_name("residual", "u")
     if _core.available(variant, jac_u):
         def res_u(uu):
-            return kernel(variant, "residual", *y, ref, parameters(P, u=uu), t, rule)
-        h, u = 1e-5, P[SLOT["u"]]
+            return kernel(variant, "residual", *y, ref, parameters(P_ALL_TERMS, u=uu), t, rule)
+        h, u = 1e-5, P_ALL_TERMS[SLOT["u"]]
         fd = (res_u(u + h) - res_u(u - h)) / (2 * h)
-        ju = kernel(variant, jac_u, *y, ref, P, t, rule)
+        ju = kernel(variant, jac_u, *y, ref, P_ALL_TERMS, t, rule)
         assert np.abs(ju - fd).max() <= 1e-6 * np.abs(ju).max()
 
 
@@ -77,17 +77,17 @@ def test_jacobians_match_central_differences(variant, case, far, rng, rule):
 def test_taylor_remainder_slopes(case, rng, rule):
     """|r(q + h dq) - r(q) - h J dq| = O(h^2): slope 2 (Devito's Taylor test)."""
     variant = "curved_flow_base" if case != "straight" else "straight_flow_base"
-    ref = CASES[case]
+    ref, p = CASES[case], P_ALL_TERMS
     q, qd, qdd = states(ref, rng, far=True)
     dq = rng.standard_normal(8) * np.tile([ref[8], ref[8], 1, 1], 2)
-    r0 = kernel(variant, "residual", q, qd, qdd, ref, P, 0.0, rule)
-    J = kernel(variant, "jac_q", q, qd, qdd, ref, P, 0.0, rule)
+    r0 = kernel(variant, "residual", q, qd, qdd, ref, p, 0.0, rule)
+    J = kernel(variant, "jac_q", q, qd, qdd, ref, p, 0.0, rule)
     hs = 1e-2 * 2.0 ** -np.arange(5)
-    rem = [np.linalg.norm(kernel(variant, "residual", q + h * dq, qd, qdd, ref, P, 0.0, rule)
+    rem = [np.linalg.norm(kernel(variant, "residual", q + h * dq, qd, qdd, ref, p, 0.0, rule)
                           - r0 - h * J @ dq) for h in hs]
     slopes = np.diff(np.log(rem)) / np.diff(np.log(hs))
     assert np.allclose(slopes, 2.0, rtol=0.1), slopes
-    rem1 = [np.linalg.norm(kernel(variant, "residual", q + h * dq, qd, qdd, ref, P, 0.0, rule)
+    rem1 = [np.linalg.norm(kernel(variant, "residual", q + h * dq, qd, qdd, ref, p, 0.0, rule)
                            - r0) for h in hs]
     assert np.allclose(np.diff(np.log(rem1)) / np.diff(np.log(hs)), 1.0, rtol=0.1)
 
@@ -123,7 +123,7 @@ def test_potential_tangent_symmetric(rng, rule):
     ref = CASES["curved"]
     q, _, _ = states(ref, rng, far=True)
     z = np.zeros(8)
-    K = kernel("curved_noflow_none", POTENTIAL_TANGENT, q, z, z, ref, P, 0.0, rule)
+    K = kernel("curved_noflow_none", POTENTIAL_TANGENT, q, z, z, ref, P_ALL_TERMS, 0.0, rule)
     np.testing.assert_allclose(K, K.T, rtol=0, atol=1e3 * EPS * np.abs(K).max())
 
 
@@ -135,7 +135,7 @@ def test_specialised_variants_equal_the_general_kernel(case, rng, rule):
     for variant in VARIANTS:
         if not usable(variant, case):
             continue
-        p = masked(variant)
+        p = masked(variant, P_ALL_TERMS)
         roles = {k["name"]: k for k in _core.kernel_table("curved_flow_base")}
         for name in _core.KERNELS:
             if not _core.available("curved_flow_base", name):
@@ -169,7 +169,7 @@ def test_residual_is_the_sum_of_the_roles(variant, case, rng, rule):
     table = {k["name"]: k for k in _core.kernel_table(variant)}
 
     def value(name):
-        return kernel(variant, name, *y, ref, P, t, rule)
+        return kernel(variant, name, *y, ref, P_ALL_TERMS, t, rule)
 
     parts = [k for k in table.values() if k["role"] != "residual"]  # in the table's order
     total = np.zeros(8)
@@ -177,13 +177,13 @@ def test_residual_is_the_sum_of_the_roles(variant, case, rng, rule):
         if k["role"] == "mass":
             total = total + value(k["name"]) @ y[2]
         elif k["role"] == "time_load":
-            total = total + value(k["name"]) * _core.time_law(variant, k["name"], P, t)
+            total = total + value(k["name"]) * _core.time_law(variant, k["name"], P_ALL_TERMS, t)
         elif k["wrt"] == "none":
             total = total + value(k["name"])
-    r = kernel(variant, "residual", *y, ref, P, t, rule)
+    r = kernel(variant, "residual", *y, ref, P_ALL_TERMS, t, rule)
     assert np.abs(total - r).max() <= 1e3 * EPS * np.abs(r).max()
     J = sum(value(k["name"]) for k in parts if k["wrt"] == "q")
-    Jr = kernel(variant, _core.kernel_name("residual", "q"), *y, ref, P, t, rule)
+    Jr = kernel(variant, _core.kernel_name("residual", "q"), *y, ref, P_ALL_TERMS, t, rule)
     assert np.abs(J - Jr).max() <= 1e3 * EPS * np.abs(Jr).max()
     assert all(table[k]["linear"] for k in ("mass", "nonconservative_force",
                                             "nonconservative_jac_q") if k in table)
