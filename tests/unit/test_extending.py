@@ -11,11 +11,18 @@ energy says: its stiffness is kf times the mass matrix (the same integral over d
 u = 0 every squared frequency moves by exactly kf. The viscous foundation, dissipation
 cf |v|^2/2, has the damping matrix cf M: every mode decays at cf/2, w = sqrt(w0^2 - cf^2/4) +
 i cf/2, in the eigen analysis and in both integrators.
+
+A model change keeps the suite green: on each patched build the kernel, lambdify and ABI
+tests of the patched copy run unchanged (they find kernels by role and parameters by name),
+and a scene with every analysis kind (static, modes, stability, response, bifurcation,
+continuation; small settings) runs with the new term on and off; off, it gives the shipped
+build's numbers.
 """
 
 from __future__ import annotations
 
 import hashlib
+import inspect
 import json
 import os
 import re
@@ -130,6 +137,98 @@ print(json.dumps(out))
 """
 
 
+# Every analysis kind on a 2 + 2 + 2 element L-pipe with small settings (about 10 s a run);
+# TERM is the new parameter's line (empty: the shipped model). No excitation: a continuation
+# in u follows the flutter cycle of the unforced pipe.
+SMOKE_SCENE = """
+[geometry]
+heading = -90.0
+segments = [
+  { kind = "straight", length = 0.3333333333333333, elements = 2 },
+  { kind = "arc", radius = 0.21220659078919377, angle = 90.0, elements = 2 },
+  { kind = "straight", length = 0.3333333333333333, elements = 2 },
+]
+
+[parameters]
+beta = 0.5
+Pi0 = 1e4
+u = 8.0
+TERM
+
+[analysis.static]
+u = [2.0, 6.0]
+
+[analysis.modes]
+count = 3
+u = 0.0
+
+[analysis.stability]
+u_max = 9.5
+u_step = 0.5
+tol = 1e-3
+
+[analysis.response]
+t_end = 1.0
+perturb_tip = [0.0, 0.001]
+
+[analysis.bifurcation]
+parameter = "u"
+start = 8.0
+stop = 8.5
+step = 0.5
+samples = 5
+t_transient = 2.0
+t_record = 5.0
+
+[analysis.continuation]
+u_max = 9.5
+u_stop = 9.0
+max_points = 2
+eps = [0.05, 0.1]
+"""
+ANALYSES = ("static", "modes", "stability", "response", "bifurcation", "continuation")
+# The numbers each example's term moves: the foundation every one, the dissipation all but the
+# statics.
+ACTS = {"extended": ("static.q", "modes.w", "response.tip"), "damped": ("modes.w", "response.tip")}
+
+
+def smoke_figures(scene_text: str) -> dict[str, list]:
+    """Run a scene (nothing written) and return the numbers of each analysis as lists."""
+    import pathlib
+    import tempfile
+
+    import numpy as np
+
+    import ancfpipe
+
+    path = pathlib.Path(tempfile.mkdtemp()) / "smoke.toml"
+    path.write_text(scene_text)
+    res = ancfpipe.load(path).run()
+    keys = {"static": ("q",), "modes": ("w",), "stability": ("u_cr", "w"),
+            "response": ("tip",), "bifurcation": ("samples_flat",),
+            "continuation": ("u", "period", "amplitude")}
+    out = {}
+    for name, names in keys.items():
+        for key in names:
+            a = np.asarray(getattr(res, name).arrays[key])
+            out[f"{name}.{key}"] = (np.stack([a.real, a.imag]) if np.iscomplexobj(a)
+                                    else a.astype(float)).tolist()
+    return out
+
+
+# Run by a patched build: the smoke scene with the new term off (its default) and on.
+SMOKE_PROBE = inspect.getsource(smoke_figures) + r"""
+import json, sys
+import ancfpipe
+scene, name, value = sys.argv[1], sys.argv[2], float(sys.argv[3])
+print(json.dumps({"module": ancfpipe.__file__, "off": smoke_figures(scene.replace("TERM", "")),
+                  "on": smoke_figures(scene.replace("TERM", f"{name} = {value!r}"))}))
+"""
+# The tests the patched copy runs on its own build, unchanged.
+PATCHED_TESTS = ("tests/unit/test_kernels.py", "tests/derive/test_lambdify.py",
+                 "tests/unit/test_abi.py")
+
+
 def patch_text(block: int = 0) -> str:
     """The ``block``-th ```diff block of docs/extending.md (0: the elastic foundation, 1: the
     viscous one): the whole change, as a contributor makes it."""
@@ -162,6 +261,22 @@ def run(cmd: list[str], cwd: Path, **env) -> str:
     return proc.stdout
 
 
+def shipped_base(copy: Path, tmp: Path) -> bool:
+    """Reverse in the copy each example of docs/extending.md that the tree it was copied from
+    already carries (a tree with the foundation applied runs this suite too: the whole suite
+    passes on it); True if one was, and generated/ must then be regenerated."""
+    reverted = False
+    for block in (1, 0):
+        patch = tmp / f"applied{block}.patch"
+        patch.write_text(patch_text(block), encoding="utf-8")
+        check = subprocess.run(["git", "apply", "-R", "--check", str(patch)], cwd=copy,
+                               capture_output=True, text=True, timeout=TIMEOUT)
+        if check.returncode == 0:
+            run(["git", "apply", "-R", str(patch)], copy)
+            reverted = True
+    return reverted
+
+
 def build_patched(tmp_path_factory, block: int, probe: str, arg: float) -> dict:
     """Patch a copy with the ``block``-th diff, regenerate, build it apart and run ``probe``
     there: the probe's figures, the files the patch names, and the files that changed."""
@@ -175,6 +290,8 @@ def build_patched(tmp_path_factory, block: int, probe: str, arg: float) -> dict:
     for f in files:
         (copy / f).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(REPO / f, copy / f)
+    if shipped_base(copy, tmp):  # the tree carries an example already: start from without
+        run([sys.executable, "-m", "derive", "-o", "generated"], copy)
     before = digests(copy, files)
     (tmp / "term.patch").write_text(patch_text(block), encoding="utf-8")
     run(["git", "apply", "--verbose", str(tmp / "term.patch")], copy)
@@ -185,7 +302,8 @@ def build_patched(tmp_path_factory, block: int, probe: str, arg: float) -> dict:
     figures = json.loads(run([sys.executable, "-c", probe, str(arg)], tmp,
                              PYTHONPATH=str(site)))
     return {"probe": figures, "patched": re.findall(r"^\+\+\+ b/(\S+)", patch_text(block), re.M),
-            "changed": sorted(f for f in files if before.get(f) != after.get(f))}
+            "changed": sorted(f for f in files if before.get(f) != after.get(f)),
+            "copy": copy, "site": site, "parameter": figures["parameters"][-1], "value": arg}
 
 
 @pytest.fixture(scope="module")
@@ -274,3 +392,46 @@ def test_both_integrators_decay_at_cf_over_2(damped, integrator):
     """Free vibration in mode 1 decays at -cf/2 per unit time (envelope fit over t = 0..20;
     measured -0.1999994 RK4, -0.2000021 HHT)."""
     assert damped["probe"][integrator] == pytest.approx(-CF / 2, rel=1e-4)
+
+
+@pytest.fixture(scope="module")
+def shipped_smoke() -> dict[str, list]:
+    """The smoke scene on the shipped build (this process)."""
+    return smoke_figures(SMOKE_SCENE.replace("TERM", ""))
+
+
+@pytest.mark.parametrize("example", ["extended", "damped"])
+def test_patched_build_passes_the_kernel_lambdify_and_abi_tests(example, request):
+    """The patched copy's own kernel, lambdify and ABI tests, unchanged, on its build: they
+    bind parameters by name and find kernels by role, so the new slot and the new term
+    change none of them (the ABI test checks the build is the copy's: its derive hash)."""
+    build = request.getfixturevalue(example)
+    out = run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *PATCHED_TESTS],
+              build["copy"], PYTHONPATH=str(build["site"]))
+    summary = out.strip().splitlines()[-1]
+    assert re.search(r"\d+ passed", summary) and not re.search(r"failed|error", summary), out
+
+
+@pytest.mark.parametrize("example", ["extended", "damped"])
+def test_patched_build_runs_every_analysis_kind(example, request, shipped_smoke):
+    """Static, modes, stability, response, bifurcation and continuation run on the patched
+    build with the new term on, where their numbers move, and off, where they are the
+    shipped build's (to roundoff and the solvers' tolerances: the regenerated C evaluates
+    the same sums in another order; measured 2e-10 at most); a dissipation leaves the statics as they were."""
+    build = request.getfixturevalue(example)
+    probe = json.loads(run([sys.executable, "-c", SMOKE_PROBE, SMOKE_SCENE, build["parameter"],
+                            str(build["value"])], build["copy"].parent,
+                           PYTHONPATH=str(build["site"])))
+    assert str(REPO) not in probe["module"]
+    off, on = probe["off"], probe["on"]
+    assert {k.split(".")[0] for k in on} == set(ANALYSES)
+    for key, shipped in shipped_smoke.items():
+        a, b, c = (np.asarray(x, dtype=float) for x in (shipped, off[key], on[key]))
+        assert a.shape == b.shape and np.all(np.isfinite(c)), key
+        np.testing.assert_allclose(b, a, rtol=1e-7, atol=1e-10 * max(1.0, np.abs(a).max()),
+                                   err_msg=key)
+    for key in ACTS[example]:  # the term acts
+        a, c = np.asarray(off[key]), np.asarray(on[key])
+        assert a.shape == c.shape and np.abs(c - a).max() > 1e-6 * np.abs(a).max(), key
+    if example == "damped":  # a dissipation does not load a state at rest
+        np.testing.assert_allclose(on["static.q"], off["static.q"], rtol=0, atol=1e-12)
