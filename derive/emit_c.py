@@ -236,7 +236,9 @@ def variant_file(variant: lagrange.Variant, banner: str, derive_hash: str):
     parts.append(
         f"const ap_variant ap_{variant.name} = {{\n    .name = \"{variant.name}\",\n"
         f"    .curved = {int(variant.curved)}, .flow = {int(variant.flow)}, "
-        f".base = {int(variant.base)},\n    .nparam = AP_NPARAM, .params = ap_params,\n"
+        f".base = {int(variant.base)},\n"
+        f"    .static_even_u = {int(lagrange.static_even_in_u(variant))},\n"
+        f"    .nparam = AP_NPARAM, .params = ap_params,\n"
         f"    .nkernels = {len(ks)}, .kernels = ap_{variant.name}_kernels,\n"
         f"    .derive_hash = \"{derive_hash}\",\n}};\n")
     return "\n".join(parts), lowered, have
@@ -244,10 +246,9 @@ def variant_file(variant: lagrange.Variant, banner: str, derive_hash: str):
 
 def kernel_info(k: lagrange.KernelExpr, function: str) -> str:
     """One ap_kernel_info initialiser: the kernel's role, output size and flags (C)."""
-    alias = f'"{k.alias}"' if k.alias else "NULL"
     param = next(p.c_enum for p in PARAMS if p.name == k.param) if k.param else "-1"
     law = law_function(k.law) if k.law else "NULL"
-    return (f'{{.name = "{k.name}", .alias = {alias}, .role = AP_ROLE_{k.role.upper()}, '
+    return (f'{{.name = "{k.name}", .role = AP_ROLE_{k.role.upper()}, '
             f".wrt = AP_WRT_{k.wrt.upper()}, .param = {param},\n     .size = {k.size}, "
             f".linear = {int(k.linear)}, .fn = {function}, .law = {law}}}")
 

@@ -153,21 +153,33 @@ def _audit(g: lagrange.Terms, table: dict) -> list[str]:
     for num, tex, name, roles in rows:
         ks = ", ".join(f"`{n}`" for r in roles for n in by_role[r]) or "none (vanishes)"
         out.append(f"| {num} | {tex} | {name} | {', '.join(roles) or '-'} | {ks} |")
-    out += ["", "| role | kernel | (alias) | d/d | outputs | linear | C functions |",
-            "|---|---|---|---|---|---|---|"]
+    out += ["", "| role | kernel | d/d | outputs | linear | C functions |",
+            "|---|---|---|---|---|---|"]
     for role, doc in lagrange.ROLES:
         for n in by_role[role]:
             k = kernels[n]
             wrt = k.param if k.wrt == "param" else k.wrt
-            out.append(f"| {role} | `{n}` | {f'`{k.alias}`' if k.alias else ''} | {wrt} | "
-                       f"{k.size} | {'yes' if k.linear else 'no'} | {_functions(table, n)} |")
+            out.append(f"| {role} | `{n}` | {wrt} | {k.size} | {'yes' if k.linear else 'no'} | "
+                       f"{_functions(table, n)} |")
     out += ["", "Time laws (`lagrange.LAWS`, C `ap_law_<name>` in `ap_registry.c`): "
             + "; ".join(f"`{law.name}`: $g = {_tex(law.expr)}$ ({law.doc})"
                         for law in lagrange.LAWS) + ".", "",
             "`linear`: a matrix constant in the state, or a force linear in $(q, \\dot q)$ "
             "with no constant part; the runtime then steps $f_{nc} = K q + C\\dot q$ from "
-            "band storage (`runtime/_core.pyx`, `FirstOrder`).", ""]
+            "band storage (`runtime/_core.pyx`, `FirstOrder`).", "",
+            "Static residual $f_{pot}(q) + f_{nc}(q, 0)$ even in $u$ (`static_even_u` of each "
+            "variant, `lagrange.static_even_in_u`: $r(q, u) - r(q, -u) = 0$ at rest, "
+            "symbolically): " + _even_variants() + ". Where it is, the runtime continues a "
+            "static path in $|u|$ (`statics.path`); elsewhere at the signed $u$.", ""]
     return out
+
+
+def _even_variants() -> str:
+    """Which variants have a static residual even in u, in words."""
+    odd = [v.name for v in lagrange.VARIANTS if not lagrange.static_even_in_u(v)]
+    if not odd:
+        return "every variant"
+    return "every variant but " + ", ".join(f"`{name}`" for name in odd)
 
 
 def derivation_md(banner: str, counts: dict, table: dict) -> str:

@@ -253,8 +253,8 @@ class KernelExpr:
     """One kernel: interior integrand (per unit x) and boundary contributions, all 8 or 8x8.
 
     role, wrt: its place in eq. (5) (ROLES, WRT); param: the parameter of wrt = "param";
-    alias: its former physical name while the role holds one term; law: the time law of a
-    time_load kernel (the load is the kernel's output times law(p, t)).
+    law: the time law of a time_load kernel (the load is the kernel's output times law(p, t)).
+    A kernel has one name, the generated one: the runtime and the tests find it by role.
     """
 
     name: str
@@ -265,7 +265,6 @@ class KernelExpr:
     interior: sp.Matrix
     end: sp.Matrix  # at x = l
     start: sp.Matrix  # at x = 0
-    alias: str | None = None
     param: str | None = None
     law: Law | None = None
 
@@ -324,8 +323,6 @@ def kernels(variant: Variant) -> tuple[KernelExpr, ...]:
     start = fix(terms.outflow_momentum_start)
     zero8, zero64 = sp.zeros(8, 1), sp.zeros(8, 8)
     tangent = jacobian(potential, kin.q)
-    only = [e.name for e in energies.POTENTIALS] == ["elastic"]  # the strain energy alone
-    conservative_flow = not energies.DISSIPATIONS  # the non-conservative role is the flow alone
 
     out = [
         KernelExpr("residual", "residual", "none",
@@ -336,24 +333,24 @@ def kernels(variant: Variant) -> tuple[KernelExpr, ...]:
                    jacobian(inertial + terms.dissipation_force, kin.q) + tangent,
                    jacobian(end, kin.q), jacobian(start, kin.q)),
         KernelExpr("mass", "mass", "qdd", "M = dr/dq_dd: the constant mass matrix", "(3)",
-                   jacobian(inertial, kin.qdd), zero64, zero64, alias="jac_qdd"),
+                   jacobian(inertial, kin.qdd), zero64, zero64),
         KernelExpr("potential_force", "potential", "none",
                    "f_pot = dV/dq = -Q: every conservative force (the only nonlinear term)",
-                   "(A.10)", potential, zero8, zero8, alias="elastic_force" if only else None),
+                   "(A.10)", potential, zero8, zero8),
         KernelExpr("potential_tangent", "potential", "q",
                    "d2V/dq2: symmetric tangent stiffness of the conservative forces", "(9)",
-                   tangent, zero64, zero64, alias="elastic_tangent" if only else None),
+                   tangent, zero64, zero64),
         KernelExpr("nonconservative_force", "nonconservative", "none",
                    "f_nc(q, q_dot): the flow's Coriolis and follower forces", "(3), (A.7)",
                    nonconservative, end, start),
         KernelExpr("nonconservative_jac_q", "nonconservative", "q",
                    "d f_nc/dq = K_u: the flow's (follower) stiffness", "(3)",
                    jacobian(nonconservative, kin.q), jacobian(end, kin.q),
-                   jacobian(start, kin.q), alias="flow_stiffness" if conservative_flow else None),
+                   jacobian(start, kin.q)),
         KernelExpr("nonconservative_jac_qd", "nonconservative", "qd",
                    "d f_nc/dq_dot = dr/dq_dot = C: gyroscopic matrix of the flow", "(3)",
                    jacobian(nonconservative, kin.qd), jacobian(end, kin.qd),
-                   jacobian(start, kin.qd), alias="jac_qd"),
+                   jacobian(start, kin.qd)),
     ]
     if variant.flow:
         out.append(KernelExpr("jac_u", "residual", "param", "dr/du: for continuation in the "
@@ -363,8 +360,7 @@ def kernels(variant: Variant) -> tuple[KernelExpr, ...]:
     if variant.specialise(law.expr) != 0:
         out.append(KernelExpr("time_load", "time_load", "none",
                               "b = dr/d(w_b_dd) e: load per unit base acceleration along e",
-                              "(A.5)", _base_direction(terms), zero8, zero8,
-                              alias="base_inertia", law=law))
+                              "(A.5)", _base_direction(terms), zero8, zero8, law=law))
     out = tuple(k for k in out if not _is_zero(k))
     for k in out:
         assert k.role != "mass" or k.constant, "the mass matrix must be constant"
@@ -372,6 +368,31 @@ def kernels(variant: Variant) -> tuple[KernelExpr, ...]:
         assert k.role == "residual" or not any(kin.t in e.free_symbols for m in (
             k.interior, k.end, k.start) for e in m), f"{k.name}: t may enter only by a time law"
     return out
+
+
+# q_dot = q_dd = 0 in the point quantities and the coordinates: the state at rest of eq. (7)
+STATE_AT_REST = {s: 0 for s in (*v, *rpd, *acc, *kin.qd, *kin.qdd)}
+
+
+def even_in(expr: sp.Expr, sym: sp.Symbol) -> bool:
+    """expr(sym) - expr(-sym) == 0 identically (after expansion)."""
+    if sym not in expr.free_symbols:
+        return True
+    return sp.expand(expr - expr.xreplace({sym: -sym})) == 0
+
+
+@lru_cache(maxsize=None)
+def static_even_in_u(variant: Variant) -> bool:
+    """Whether the static residual r(q, u) = f_pot(q) + f_nc(q, 0) of eq. (7) is even in u:
+    r(q, u) - r(q, -u) == 0 at rest (q_dot = q_dd = 0), checked on every interior and boundary
+    part of the force kernels of the potential and non-conservative roles (the time loads do
+    not enter the statics). Then the equilibria at -u are those at u, and the runtime may
+    continue a static path in |u| (generated: ap_variant.static_even_u). True in the paper's
+    model: the flow enters the statics as u^2 (centrifugal and follower terms), its Coriolis
+    part u sqrt(beta) only with q_dot."""
+    parts = [m for k in kernels(variant) if k.role in ("potential", "nonconservative")
+             and k.wrt == "none" for m in (k.interior, k.end, k.start)]
+    return all(even_in(e.xreplace(STATE_AT_REST), u) for m in parts for e in m)
 
 
 def roles_of(density: sp.Matrix) -> tuple[str, ...]:

@@ -186,23 +186,25 @@ class Model:
         """M (constant), full coordinates."""
         return self._mass
 
-    def gyroscopic(self, q: np.ndarray | None = None) -> np.ndarray:
-        """C = d f_nc/d qd at q (default the reference; constant for the flow), full coordinates."""
+    def nonconservative_damping(self, q: np.ndarray | None = None) -> np.ndarray:
+        """d f_nc/d qd at q (default the reference), full coordinates: the flow's gyroscopic
+        matrix C in the paper's model (constant), and any dissipation's damping."""
         return self._asm.part("nonconservative", "qd", self.q0 if q is None else q)
 
-    def flow_stiffness(self, q: np.ndarray | None = None) -> np.ndarray:
-        """K_u = d f_nc/dq at q (default the reference; constant for the flow), full coordinates."""
+    def nonconservative_stiffness(self, q: np.ndarray | None = None) -> np.ndarray:
+        """d f_nc/dq at q (default the reference), full coordinates: the flow's (follower)
+        stiffness K_u in the paper's model (constant)."""
         return self._asm.part("nonconservative", "q", self.q0 if q is None else q)
 
-    def elastic_force(self, q: np.ndarray) -> np.ndarray:
+    def potential_force(self, q: np.ndarray) -> np.ndarray:
         """f_pot(q): every conservative force (dU_el/dq in the paper's model), full coordinates."""
         return self._asm.part("potential", "none", q)
 
-    def elastic_tangent(self, q: np.ndarray) -> np.ndarray:
+    def potential_tangent(self, q: np.ndarray) -> np.ndarray:
         """d f_pot / dq, full coordinates (symmetric)."""
         return self._asm.part("potential", "q", q)
 
-    def base_inertia(self) -> np.ndarray:
+    def time_load(self) -> np.ndarray:
         """b: the time loads per unit of their time law, summed (one, the base motion's load
         per unit base acceleration along e, in the paper's model); zeros without one."""
         return sum(self._asm.time_load_vectors().values(), np.zeros(self.pipe.n_coords))
@@ -216,10 +218,22 @@ class Model:
         """f_pot(q) + f_nc(q, 0) on the free coordinates (eq. 7)."""
         return self._asm.force(self.full(q_free))[self._free]
 
+    def static_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """d(f_pot + f_nc(q, 0))/dq at full coordinates q, all rows and columns: the static
+        tangent (K_u + K_T(q) in the paper's model, eq. 9) before the supports."""
+        return self._asm.force_jacobian(q, wrt="q")
+
     def static_tangent(self, q_free: np.ndarray) -> np.ndarray:
         """d(static residual)/dq = K_u + K_T(q) on the free coordinates (eq. 9)."""
-        K = self._asm.force_jacobian(self.full(q_free), wrt="q")
+        K = self.static_jacobian(self.full(q_free))
         return K[np.ix_(self._free, self._free)]
+
+    @property
+    def static_even_in_u(self) -> bool:
+        """The static residual is even in u for the kernels a u != 0 runs on (the generated
+        variant flag, derived in derive/lagrange.py): the equilibria at -u are those at u."""
+        return all(_core.static_even_in_u(_core.find_variant(c, True, self.base))
+                   for c in {bool(c) for c in self.pipe.curved})
 
     def static_du(self, q_free: np.ndarray) -> np.ndarray:
         """d(static residual)/du at fixed q, from the generated jac_u kernel (free coordinates)."""
@@ -258,7 +272,7 @@ class Model:
             self._mass_chol = _band_cholesky(to_band(M, kb, upper=True), self.gauss_points)
         bands = ()
         if self._asm.has_nc and self._asm.nc_linear:  # f_nc = K q + C qd: from band storage
-            K, C = self.flow_stiffness(), self.gyroscopic()
+            K, C = self.nonconservative_stiffness(), self.nonconservative_damping()
             fixed = self.dofmap.fixed
             load = (K[np.ix_(f, fixed)] @ self.dofmap.fixed_values if fixed.size
                     else np.zeros(f.size))
