@@ -20,7 +20,15 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from . import defaults as D
-from ._core import Assembly, FirstOrder, band_cholesky, find_variant, parameters, shape_values
+from ._core import (
+    Assembly,
+    FirstOrder,
+    band_cholesky,
+    find_variant,
+    parameters,
+    shape_values,
+    static_even_in_u,
+)
 from .errors import ComputationError, InputError, param
 from .geometry import Pipe
 from .supports import DofMap, Support, build_dofmap
@@ -232,7 +240,7 @@ class Model:
     def static_even_in_u(self) -> bool:
         """The static residual is even in u for the kernels a u != 0 runs on (the generated
         variant flag, derived in derive/lagrange.py): the equilibria at -u are those at u."""
-        return all(_core.static_even_in_u(_core.find_variant(c, True, self.base))
+        return all(static_even_in_u(find_variant(c, True, self.base))
                    for c in {bool(c) for c in self.pipe.curved})
 
     def static_du(self, q_free: np.ndarray) -> np.ndarray:
