@@ -77,3 +77,26 @@ class Numerics:
     rho_inf: float = RHO_INF
     tolerance: float | None = None
     error_estimate: bool = ERROR_ESTIMATE
+
+
+# -- time stepping: stepping.Options and the compiled loops take these (stepping.py) ---------
+#: Newton tolerance of the fixed-step implicit runs: max |delta q| <= this (dimensionless
+#: lengths), or the remaining error estimated below it (modified Newton).
+STEP_NEWTON_TOL = 1e-10
+#: Under step control the Newton tolerance is this times the local tolerance atol (the
+#: iteration error then 1 % of the local error allowed per step).
+STEP_NEWTON_TOL_LOCAL = 1e-2
+#: Newton iterations per attempt of an implicit step.
+STEP_MAX_ITER = 12
+#: Record spacing (time) under step control when none is given (a fixed step records every
+#: step).
+RECORD_SPACING = 0.01
+#: Modified Newton: the iteration matrix is rebuilt when an iteration contracts by less
+#: than this, or when the step differs from the factorised one by more than REFACTOR_RATIO.
+NEWTON_SLOW_RATE = 0.2
+REFACTOR_RATIO = 0.1
+#: Step control: the smallest step, the most steps (accepted and rejected), and the band of
+#: step factors within which the step (and with it the factorisation) is kept.
+H_MIN = 1e-12
+MAX_STEPS = 50_000_000
+KEEP_STEP = (1.0, 1.2)

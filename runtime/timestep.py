@@ -25,6 +25,24 @@ log = logging.getLogger("ancfpipe")
 IMPLICIT = ("hht", "genalpha", "newmark")  # step chosen by accuracy (choose_step)
 
 
+def steps_covering(span: float, h: float) -> int:
+    """The fewest whole steps h that cover ``span`` (a span within 1e-9 steps of a whole
+    number of them counts as that number): the first step at or after a time, or the
+    whole forcing periods that cover a transient."""
+    return math.ceil(span / h - 1e-9)
+
+
+def step_onto(period: float, h: float) -> float:
+    """The largest step at most h that divides ``period`` (the forcing period): every
+    sample then falls on the same forcing phase."""
+    return period / steps_covering(period, h)
+
+
+def steps_in(span: float, h: float) -> int:
+    """The whole number of steps h in ``span``, which h divides (to round-off)."""
+    return int(round(span / h))
+
+
 def rk4_amplification(z: np.ndarray) -> np.ndarray:
     """|R(z)| of classical RK4, R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24."""
     return np.abs(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24)
@@ -124,7 +142,7 @@ def choose_step(model: Model, q_free: np.ndarray, dt: float | None = None,
             fast = max(fast, 2.0 * 2 * math.pi / period)
         step = float(dt) if dt is not None else 2 * math.pi / (steps_per_period * fast)
         if period is not None:
-            step = period / math.ceil(period / step - 1e-9)
+            step = step_onto(period, step)
         name = {"hht": "HHT", "genalpha": "generalized-alpha", "newmark": "Newmark"}[integrator]
         note = (f"{name} step {step:.3g} ({2 * math.pi / (fast * step):.3g} steps per period of "
                 f"omega = {fast:.3g}; the RK4 limit would be about {dt_max:.3g})")
@@ -148,7 +166,7 @@ def choose_step(model: Model, q_free: np.ndarray, dt: float | None = None,
     else:
         step = safety * dt_max
     if period is not None:
-        step = period / math.ceil(period / step - 1e-9)
+        step = step_onto(period, step)
     ratio = rho / low
     note = (f"RK4 step {step:.3g} (limit {dt_max:.3g}, |lambda|max {rho:.3g})")
     if ratio > 1e3:
