@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""Benchmark: generalized-alpha with error control against today's HHT and RK4.
+"""Benchmark: generalized-alpha with error control against HHT and RK4 (dynamics.simulate).
 
     .venv/bin/python bench/bench_integrators.py
 
@@ -19,9 +19,11 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from ancfpipe import dynamics, integrators, record, statics, timestep  # noqa: E402
+from ancfpipe import dynamics, statics, stepping, timestep  # noqa: E402
+from ancfpipe.defaults import RECORD_SPACING  # noqa: E402
 from ancfpipe.geometry import paper_l_pipe  # noqa: E402
 from ancfpipe.model import Model, Parameters  # noqa: E402
+from ancfpipe.stepping import Options  # noqa: E402
 from ancfpipe.supports import Support  # noqa: E402
 from bench_kernels import machine  # noqa: E402
 
@@ -43,8 +45,8 @@ def main() -> int:
                   Parameters(beta=0.5, Pi0=1e4, u=8.0), flow=True)
     q = statics.continuation(model, [8.0]).q[0][model.free]
     y0 = np.r_[dynamics.tip_perturbation(model, q, (0.0, 1e-3)), np.zeros(model.n_free)]
-    ref = integrators.integrate(model, y0, T_END, method="rk4", dt=2e-4,
-                                record_from=RECORD_FROM)
+    window = dict(record_from=RECORD_FROM, every=RECORD_SPACING)
+    ref = dynamics.simulate(model, y0, T_END, Options(dt=2e-4, estimate=True, **window))
     Q = ref.quantities
 
     def true(r):
@@ -57,25 +59,30 @@ def main() -> int:
         cpu, r = best_cpu(fn)
         e_range, e_freq = true(r)
         est = r.error.get("max") if r.error else None
-        work = r.work
+        work = r.work or {"steps": r.steps, "rejected": r.rejected, "newton": r.newton,
+                          "factorisations": r.factorisations}
         rows.append((name, work["steps"], work["rejected"], work["newton"], work["factorisations"],
                      cpu, e_range, e_freq, est, note))
         return r
 
     r = row("genalpha, tolerance 1e-3 (with its error estimate)",
-            lambda: integrators.integrate(model, y0, T_END, tolerance=1e-3,
-                                          record_from=RECORD_FROM),
+            lambda: dynamics.simulate(model, y0, T_END, Options(
+                method="genalpha", tolerance=1e-3, estimate=True, record_from=RECORD_FROM)),
             "two runs: the estimate's and the reported")
     atol = r.local_tolerance
     row("genalpha, the reported run alone (same local tolerance)",
         lambda: _single(model, y0, atol), f"atol = {atol:.3g}")
     row("genalpha, the reported run alone, full Newton",
         lambda: _single(model, y0, atol, newton="full"), "tangent every iteration")
-    row("FirstOrder.hht, default step (timestep.choose_step)", lambda: _hht(model, y0),
+    row("HHT, default step (timestep.choose_step), modified Newton",
+        lambda: dynamics.simulate(model, y0, T_END, Options(method="hht", **window)),
+        "alpha = -0.05, as the analyses run it")
+    row("HHT, default step, full Newton (the former FirstOrder.hht)",
+        lambda: dynamics.simulate(model, y0, T_END, Options(method="hht", newton="full",
+                                                            **window)),
         "alpha = -0.05, full Newton to 1e-10")
     row("RK4, default step (0.8 of the stability limit)",
-        lambda: integrators.integrate(model, y0, T_END, method="rk4", record_from=RECORD_FROM,
-                                      estimate=False), "the paper's scheme")
+        lambda: dynamics.simulate(model, y0, T_END, Options(**window)), "the paper's scheme")
     print(f"# ancfpipe integrators benchmark\n\nmachine: {machine()}\n")
     print(f"12-element L-pipe, u = 8, t = 0..{T_END:g}, record {RECORD_FROM:g}..{T_END:g}; "
           f"reference RK4 dt = 2e-4: tip-X range {Q['tip_x_range']:.6f}, omega "
@@ -89,34 +96,13 @@ def main() -> int:
     return 0
 
 
-def _result(t, tip, y, steps, newton, fact, note_atol=None):
-    return integrators.Integration(
-        t, tip, np.zeros_like(tip), np.zeros(0), np.zeros((0, 2)), y, T_END, "", steps, 0,
-        newton, fact, note_atol, integrators.quantities(t, tip, np.zeros((0, 2))), {},
-        {"steps": steps, "rejected": 0, "newton": newton, "factorisations": fact})
-
-
-def _hht(model, y0):
-    """Today's FirstOrder.hht at timestep.choose_step's HHT step, tip every step from 30."""
-    h = timestep.choose_step(model, y0[:model.n_free], integrator="hht").dt
-    slots = np.array(record.tip_slots(model)[0], np.intp)
-    n = int(round(T_END / h))
-    every = max(1, int(round(0.01 / h)))
-    t, W, _S, y, done, ok, (its, _worst) = model.first_order().hht(
-        y0, 0.0, h, n, slots, every, 0, int(np.ceil(RECORD_FROM / h)), 1e6, -0.05)
-    return _result(t, W, y, done, its, its)
-
-
 def _single(model, y0, atol, newton="modified"):
     """One adaptive run at a given local tolerance, without the estimate's second run."""
-    h0 = timestep.choose_step(model, y0[:model.n_free], integrator="hht").dt
-    r = integrators._run(model, model.first_order(), y0, 0.0, T_END, "genalpha",
-                         integrators.genalpha_parameters(0.9), h0, atol, RECORD_FROM, 0.01,
-                         None, newton, 1e-2)
-    out = _result(r["t"], r["watched"][:, :2], r["y"], r["steps"], r["newton"],
-                  r["factorisations"], atol)
-    out.work["rejected"] = r["rejected"]
-    return out
+    options = Options(method="genalpha", record_from=RECORD_FROM, every=RECORD_SPACING,
+                      newton=newton)
+    step = timestep.choose_step(model, y0[:model.n_free], integrator="genalpha")
+    return stepping.check(stepping.run(model.first_order(), model, y0, 0.0, T_END, options,
+                                       step, atol=atol))
 
 
 if __name__ == "__main__":

@@ -23,6 +23,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from ancfpipe import dynamics, statics, timestep  # noqa: E402
 from ancfpipe.geometry import paper_l_pipe  # noqa: E402
 from ancfpipe.model import Model, Parameters  # noqa: E402
+from ancfpipe.stepping import Options  # noqa: E402
 from ancfpipe.supports import Support  # noqa: E402
 from bench_kernels import best_us, machine  # noqa: E402
 
@@ -98,19 +99,19 @@ def main() -> int:
     err = np.abs(compiled(0.0, y) - baseline(y)).max() / np.abs(baseline(y)).max()
     rk = timestep.choose_step(model, y[:model.n_free])
     hh = timestep.choose_step(model, y[:model.n_free], integrator="hht")
-    watch = np.array([0], dtype=np.intp)
 
     t_rhs_c = best_us(lambda: compiled(0.0, y))
     t_rhs_np = best_us(lambda: baseline(y))
     steps = 20000
     t0 = time.process_time()
-    compiled.rk4(y, 0.0, rk.dt, steps, watch, 100, 0, 0, 1e6)
+    dynamics.simulate(model, y, steps * rk.dt, Options(step=rk, every=100 * rk.dt))
     t_rk4 = (time.process_time() - t0) / steps * 1e6
     steps_h = 4000
     t0 = time.process_time()
-    res = compiled.hht(y, 0.0, hh.dt, steps_h, watch, 100, 0, 0, 1e6, -0.05)
+    res = dynamics.simulate(model, y, steps_h * hh.dt, Options(method="hht", step=hh,
+                                                               every=100 * hh.dt))
     t_hht = (time.process_time() - t0) / steps_h * 1e6
-    its = res[6][0] / steps_h
+    its = res.newton / steps_h
 
     t_np_rk4 = best_us(lambda: numpy_rk4_step(baseline, y, rk.dt), repeat=3)
     per_unit = {"NumPy RK4": t_np_rk4 / rk.dt, "compiled RK4": t_rk4 / rk.dt,

@@ -10,7 +10,7 @@ baseline right-hand sides), one implicit step (generalized-alpha, fixed step, rh
 modified Newton; per step of a 200-step run), one static continuation step (u = 7.75 -> 8 from
 the equilibrium, Newton with the path-tangent predictor), one eigen analysis about the u = 8
 equilibrium (the lowest 6 modes, eigen.spectrum(count=6), and every eigenvalue, the dense
-solve: its "baseline"), and the u = 8 limit-cycle run at tolerance 1e-3 (integrators.integrate,
+solve: its "baseline"), and the u = 8 limit-cycle run at tolerance 1e-3 (dynamics.simulate,
 t = 0..50, recorded 30..50, both runs of its error estimate). Times are process CPU time
 (best of several; robust on a shared machine), the runs once; one BLAS thread, as the
 command line runs. The last row fits
@@ -32,9 +32,10 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as ancfpipe/__init__.py, b
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from ancfpipe import _core, dynamics, eigen, integrators, statics, timestep  # noqa: E402
+from ancfpipe import dynamics, eigen, statics, timestep  # noqa: E402
 from ancfpipe.geometry import paper_l_pipe  # noqa: E402
 from ancfpipe.model import Model, Parameters  # noqa: E402
+from ancfpipe.stepping import Options  # noqa: E402
 from ancfpipe.supports import Support  # noqa: E402
 from bench_kernels import best_us, machine  # noqa: E402
 from bench_runtime import numpy_rhs, numpy_rk4_step  # noqa: E402
@@ -63,21 +64,19 @@ def measure(n_el: int) -> dict:
     out["rhs"] = best_us(lambda: fo(0.0, y))
     out["rhs_np"] = best_us(lambda: base(y), repeat=3)
     rk = timestep.choose_step(model, q)
-    watch = np.array([0], dtype=np.intp)
     steps = max(200, 40000 // n_el)
-    out["rk4"] = min(once(lambda: fo.rk4(y, 0.0, rk.dt, steps, watch, 100, 0, 0, 1e6))
+    rk4 = Options(step=rk, every=100 * rk.dt, watch=(0,))
+    out["rk4"] = min(once(lambda: dynamics.simulate(model, y, steps * rk.dt, rk4))
                      for _ in range(3)) / steps * 1e6
 
     out["rk4_np"] = best_us(lambda: numpy_rk4_step(base, y, rk.dt), repeat=3)
     step = timestep.choose_step(model, q, integrator="genalpha")
-    coef = integrators.coefficients("genalpha", 0.9)
-    w = np.array([0, model.n_free], dtype=np.intp)
     n_imp = 200
-    def implicit() -> None:
-        r = _core.genalpha(fo, y, 0.0, n_imp * step.dt, step.dt, *coef, w, 0.0, 0.0)
-        if r["status"] != 0 or r["steps"] != n_imp:  # a failed run is not a fast step
-            raise RuntimeError(f"{n_el} elements: the implicit run stopped (status "
-                               f"{r['status']}) after {r['steps']} of {n_imp} steps")
+    implicit_options = Options(method="genalpha", rho_inf=0.9, step=step, every=0.0,
+                               watch=(0, model.n_free))
+
+    def implicit() -> None:  # a failed run is not a fast step: simulate raises
+        dynamics.simulate(model, y, n_imp * step.dt, implicit_options)
 
     out["implicit"] = min(once(implicit) for _ in range(3)) / n_imp * 1e6
 
@@ -96,8 +95,8 @@ def measure(n_el: int) -> dict:
     res = {}
 
     def cycle():
-        res["r"] = integrators.integrate(model, y0, 50.0, method="genalpha", tolerance=1e-3,
-                                         record_from=30.0)
+        res["r"] = dynamics.simulate(model, y0, 50.0, Options(
+            method="genalpha", tolerance=1e-3, record_from=30.0, estimate=True))
 
     out["cycle"] = once(cycle)
     out["cycle_err"] = res["r"].error.get("max", math.nan)

@@ -37,6 +37,7 @@ from ancfpipe.geometry import paper_l_pipe
 from ancfpipe.model import Model, Parameters
 from ancfpipe.shooting import orbit_tip, shoot
 from ancfpipe.statics import continuation
+from ancfpipe.stepping import Options
 from ancfpipe.supports import Support
 
 CASES = [  # (u, d0, omega, the paper's reading, what the model is expected to give)
@@ -73,7 +74,7 @@ def limit_cycle() -> dict:
     m = l_pipe(8.0)
     q = continuation(m, [8.0]).q[0][m.free]
     y0 = np.r_[tip_perturbation(m, q, (0.0, 0.001)), np.zeros(m.n_free)]
-    run = simulate(m, y0, 60.0, record_from=40.0)
+    run = simulate(m, y0, 60.0, Options(record_from=40.0))
     x = run.tip[:, 0] - m.tip(m.q0)[0]
     xm = x - 0.5 * (x.min() + x.max())
     i = np.flatnonzero((xm[:-1] < 0) & (xm[1:] >= 0))
@@ -161,7 +162,7 @@ def convergence(png: Path) -> dict:
         q = continuation(m, [5.0]).q[0][m.free]
         T = 2 * np.pi / omega
         r = simulate(m, np.r_[q, np.zeros(m.n_free)], np.ceil(50.0 / T) * T,
-                     record_from=np.ceil(50.0 / T) * T, period=T)
+                     Options(record_from=np.ceil(50.0 / T) * T, period=T))
         est, _, _ = lyapunov(m, r.y, 30.0, t0=r.t_final)
         runs.append((est.times, est.running[:, 0], est.largest, float(est.half_width[0])))
         labels.append(f"omega = {omega:g}")

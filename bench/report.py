@@ -42,12 +42,14 @@ import scipy  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from ancfpipe import __version__, atomic, dynamics, eigen, record, statics, timestep  # noqa: E402
+from ancfpipe import __version__, atomic, dynamics, eigen, statics, stepping, timestep  # noqa: E402
 from ancfpipe import accuracy as acc
 from ancfpipe import defaults as D  # noqa: E402
 from ancfpipe.errors import ComputationError, InputError  # noqa: E402
 from ancfpipe.geometry import paper_l_pipe  # noqa: E402
+from ancfpipe.integrators import step_of  # noqa: E402
 from ancfpipe.model import Model, Parameters  # noqa: E402
+from ancfpipe.stepping import NEWTON, Options  # noqa: E402
 from ancfpipe.supports import Support  # noqa: E402
 from bench_kernels import machine  # noqa: E402
 
@@ -585,7 +587,9 @@ def run_rk4(case: Case, dt: float) -> Run:
     """dynamics.simulate with RK4 (the paper's scheme, in C), every step recorded."""
     t0 = time.perf_counter()
     try:
-        r = dynamics.simulate(case.model, case.y0, case.t_end + dt, dt=dt, record_from=0.0)
+        step = timestep.choose_step(case.model, case.y0[:case.model.n_free], dt)
+        r = dynamics.simulate(case.model, case.y0, case.t_end + dt, Options(step=step,
+                                                                           record_from=0.0))
     except (ComputationError, InputError) as err:
         return _failed("RK4", dt, str(err), time.perf_counter() - t0)
     wall = time.perf_counter() - t0
@@ -594,38 +598,31 @@ def run_rk4(case: Case, dt: float) -> Run:
 
 
 def run_hht(case: Case, dt: float, alpha: float) -> Run:
-    """FirstOrder.hht directly (dynamics.simulate drops its Newton iteration count)."""
+    """HHT with full Newton (the algorithm of the former FirstOrder.hht) by stepping.run,
+    whose Run keeps the Newton iterations and how a failed run ended."""
     m = case.model
-    n = m.n_free
-    slots = _tip_slots(m)
-    watch = np.array(list(slots) + [n + s for s in slots], np.intp)
-    nsteps = int(round((case.t_end + dt) / dt))
+    options = Options(method="hht", hht_alpha=alpha, dt=dt, newton=NEWTON[1], record_from=0.0)
+    step = step_of(m, case.y0, options)
     t0 = time.perf_counter()
-    rhs = m.first_order()
-    tw, W, _S, y, done, ok, (its, worst) = rhs.hht(case.y0, 0.0, dt, nsteps, watch, 1, 0, 0,
-                                                   record.BLOW_UP, alpha)
+    r = stepping.run(m.first_order(), m, case.y0, 0.0, case.t_end + dt, options, step)
     wall = time.perf_counter() - t0
     name = f"HHT a={alpha:g}"
-    if not ok:
-        why = ("Newton did not converge (12 iterations)" if np.all(np.isfinite(y))
-               and np.abs(y).max() < record.BLOW_UP else "blew up")
-        return _failed(name, dt, f"{why} at t = {done * dt:.4g}", wall, done * dt)
-    return Run(name, dt, tw, W[:, :2], W[:, 2:], wall, done, its / max(done, 1), "ok",
-               done * dt)
+    if r.status is not stepping.Status.OK:
+        return _failed(name, dt, f"{r.status.message} at t = {r.t_fail:.4g}", wall, r.t_fail)
+    return Run(name, dt, r.t, r.tip, r.tip_rate, wall, r.steps, r.newton / max(r.steps, 1),
+               "ok", r.t_final)
 
 
 def run_genalpha(case: Case, tolerance: float) -> Run:
-    """integrators.integrate with a tolerance (generalized-alpha, rho_inf 0.9, adaptive steps,
+    """dynamics.simulate with a tolerance (generalized-alpha, rho_inf 0.9, adaptive steps,
     its own Richardson estimate): the tip sampled every grid / dense, strobe times exact. The
     wall time is the whole call, estimate runs included; ``estimate`` keeps what the
     integrator reported of its own error."""
-    from ancfpipe import integrators
-
     t0 = time.perf_counter()
     try:
-        r = integrators.integrate(case.model, case.y0, case.t_end, tolerance=tolerance,
-                                  record_from=0.0, every=case.grid / case.dense,
-                                  strobe_period=case.period)
+        r = dynamics.simulate(case.model, case.y0, case.t_end, Options(
+            method="genalpha", tolerance=tolerance, record_from=0.0,
+            every=case.grid / case.dense, period=case.period, estimate=True))
     except (ComputationError, InputError) as err:
         return _failed("genalpha", tolerance, str(err), time.perf_counter() - t0)
     wall = time.perf_counter() - t0
@@ -1060,7 +1057,7 @@ RK4 stability limit at the start: {fmt(case.limit, 3)}; reference RK4 dt = {fmt(
 def tolerance_met(case: Case, res: dict, run: Run) -> dict[str, float]:
     """A genalpha run's true errors in the integrator's own measure: relative to the
     reference's value for ranges and frequencies, relative to the tip-X range for positions
-    (integrators.integrate's definition of ``tolerance``)."""
+    (dynamics.simulate's definition of ``tolerance``)."""
     ref_q = res["ref_q"]
     span = None
     if "tip-X range" in ref_q:
@@ -1093,7 +1090,7 @@ def tolerance_text(case: Case, res: dict) -> str:
                      fmt(est / worst, 2) if worst > 0 else "-"])
     return ("\nThe adaptive generalized-alpha runs against their tolerance (true errors "
             "relative, positions relative to the tip-X range, as `numerics.tolerance` is "
-            "defined; the estimate is the integrator's own, integrators.integrate):\n\n"
+            "defined; the estimate is the integrator's own, integrators.run):\n\n"
             + table(["tolerance", "its estimate (max)", "true error", "met",
                      "estimate / true (max)"], rows) + "\n")
 
@@ -1171,13 +1168,15 @@ def rk4_measured_limit(model: Model, q_eq: np.ndarray, guess: float, steps: int 
     rng = np.random.default_rng(8)
     y0 = np.concatenate([q_eq + 1e-7 * rng.standard_normal(n), np.zeros(n)])
     rhs = model.first_order()
-    watch = np.arange(n, dtype=np.intp)
     every = steps // 40
 
     def stable(dt: float) -> bool:
-        _, W, _, _, done, ok = rhs.rk4(y0, 0.0, dt, steps, watch, every, 0, 0, 1e6)
-        if not ok or done < steps:
+        options = Options(dt=dt, every=every * dt, watch=tuple(range(n)))
+        r = stepping.run(rhs, model, y0, 0.0, steps * dt, options,
+                         step_of(model, y0, options))
+        if r.status is not stepping.Status.OK or r.steps < steps:
             return False
+        W = r.watched
         d = np.abs(W - q_eq).max(axis=1)
         late, early = d[d.size // 2:].max(), d[:d.size // 2].max()
         return bool(late < 10.0 * early and late < 1e4 * d[0])

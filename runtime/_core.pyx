@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: MIT
 # cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True
 # cython: initializedcheck=False
-"""Compiled core: element kernels by role, assembly over elements, and the RK4 and HHT loops.
+"""Compiled core: element kernels by role, assembly over elements, and the stepping loops.
 
 Private module: it holds no physics, only loops. The contract is generated
 (generated/ancfpipe_kernels.pxd, cimported below): the parameter table and, per variant, a
@@ -11,7 +11,7 @@ table of kernels with their role in eq. (5),
 
 which ``Assembly`` reads to compose F and its Jacobians (``force``, ``force_jacobian``) and
 ``FirstOrder`` to step eq. (5). A term added in derive/ lands in one of these roles and so
-reaches statics, eigen analysis and both integrators unchanged. Matrices are dense (n x n,
+reaches statics, eigen analysis and every integrator unchanged. Matrices are dense (n x n,
 row-major) for the Python side; the stepping loops use band storage (ab[kb + i - j, j] =
 A[i, j], half-bandwidth kb) and a banded Cholesky factor of the mass matrix (upper form of
 scipy.linalg.cholesky_banded). One module (over 500 lines) so that the loops call the kernels
@@ -499,30 +499,48 @@ cdef inline void _band_cholesky_solve(const double *ub, int kb, int n, double *x
         x[i] = s / ub[kb * n + i]
 
 
+# How a stepping loop ended: the "status" of rk4 and genalpha (stepping.Status reads the names).
+cdef enum:
+    ST_OK, ST_NEWTON_FAILED, ST_BLOW_UP, ST_STEP_LIMIT, ST_TOLERANCE_NOT_MET, ST_STOPPED
+STATUS_NAMES = ("ok", "newton_failed", "blew_up", "step_limit", "tolerance_not_met", "stopped")
+
+
 cdef class _Record:
-    """Output buffers of a stepping loop: y[watch] every `every` steps and the whole y every
-    `snap_every` steps (0: never), from step `start` on."""
+    """Output buffers of a fixed-step loop, each sample taken at the start of a step: y[watch]
+    every `every` steps and the whole y every `snap_every` steps from step `start` on, and
+    the whole y every `strobe_every` steps from step 0 on (the state at t0 + k period, the
+    final state included: ``close``); 0: never."""
 
     cdef Py_ssize_t[::1] watch
-    cdef long start, every, snap_every, nw, ns
+    cdef long start, every, snap_every, strobe_every, nw, ns, nt
     cdef int m
-    cdef double[:, ::1] W, S
-    cdef double[::1] TW
-    cdef object times, watched, snaps
+    cdef double[:, ::1] W, S, Z
+    cdef double[::1] TW, TS, TZ
+    cdef object times, watched, snap_times, snaps, strobe_times, strobes
 
     def __cinit__(self, long nsteps, Py_ssize_t[::1] watch, long every, long snap_every,
-                  long start, int m):
+                  long strobe_every, long start, int m):
         cdef long n_rec = nsteps - start if nsteps > start else 0
         self.watch, self.start, self.every, self.snap_every, self.m = watch, start, every, \
             snap_every, m
+        self.strobe_every = strobe_every
         self.times = np.empty(n_rec // every + 1 if every > 0 else 0)
         self.watched = np.empty((self.times.shape[0], watch.shape[0]))
-        self.snaps = np.empty((n_rec // snap_every + 1 if snap_every > 0 else 0, m))
-        self.TW, self.W, self.S = self.times, self.watched, self.snaps
-        self.nw = self.ns = 0
+        self.snap_times = np.empty(n_rec // snap_every + 1 if snap_every > 0 else 0)
+        self.snaps = np.empty((self.snap_times.shape[0], m))
+        self.strobe_times = np.empty(nsteps // strobe_every + 1 if strobe_every > 0 else 0)
+        self.strobes = np.empty((self.strobe_times.shape[0], m))
+        self.TW, self.W, self.TS, self.S = self.times, self.watched, self.snap_times, self.snaps
+        self.TZ, self.Z = self.strobe_times, self.strobes
+        self.nw = self.ns = self.nt = 0
 
     cdef inline void take(self, long s, double t, const double *y) noexcept nogil:
         cdef int i
+        if self.strobe_every > 0 and s % self.strobe_every == 0:
+            self.TZ[self.nt] = t
+            for i in range(self.m):
+                self.Z[self.nt, i] = y[i]
+            self.nt += 1
         if s < self.start:
             return
         if self.every > 0 and (s - self.start) % self.every == 0:
@@ -531,12 +549,26 @@ cdef class _Record:
                 self.W[self.nw, i] = y[self.watch[i]]
             self.nw += 1
         if self.snap_every > 0 and (s - self.start) % self.snap_every == 0:
+            self.TS[self.ns] = t
             for i in range(self.m):
                 self.S[self.ns, i] = y[i]
             self.ns += 1
 
+    cdef inline void close(self, long done, long nsteps, double t, const double *y) noexcept nogil:
+        """The final state as a strobe sample, if the run went through and ends on one."""
+        cdef int i
+        if self.strobe_every > 0 and done == nsteps and done % self.strobe_every == 0:
+            self.TZ[self.nt] = t
+            for i in range(self.m):
+                self.Z[self.nt, i] = y[i]
+            self.nt += 1
+
     def result(self):
-        return self.times[:self.nw], self.watched[:self.nw], self.snaps[:self.ns]
+        """The samples as the loops' dict entries (t, watched, snap_t, snaps, strobe_t,
+        strobe_y)."""
+        return {"t": self.times[:self.nw], "watched": self.watched[:self.nw],
+                "snap_t": self.snap_times[:self.ns], "snaps": self.snaps[:self.ns],
+                "strobe_t": self.strobe_times[:self.nt], "strobe_y": self.strobes[:self.nt]}
 
 
 cdef class FirstOrder:
@@ -552,7 +584,7 @@ cdef class FirstOrder:
         free: free coordinate indices (sorted); the others keep q_fixed and zero rate.
         q_full0: full coordinates holding the fixed values.
         mass_chol: upper banded Cholesky factor of M_ff, shape (kb + 1, nf).
-        m_band: M_ff in band storage (2 kb + 1, nf), for the implicit (HHT) steps.
+        m_band: M_ff in band storage (2 kb + 1, nf), for the implicit steps (genalpha).
         c_band, k_band: d f_nc/dqd and d f_nc/dq on the free coordinates in band storage,
             (2 kb + 1, nf), or None for the kernel path.
         load: with the bands, the fixed coordinates' pull K_fc q_c on the free ones.
@@ -567,7 +599,7 @@ cdef class FirstOrder:
     cdef public int nf, kb
     cdef public bint banded
     cdef public long evaluations
-    cdef public bint stop  # set from another thread: genalpha ends within a step (status 5)
+    cdef public bint stop  # set from another thread: genalpha ends within a step (stopped)
 
     def __cinit__(self, Assembly asm, Py_ssize_t[::1] free, double[::1] q_full0,
                   double[:, ::1] mass_chol, double[:, ::1] m_band, double[:, ::1] c_band=None,
@@ -623,23 +655,25 @@ cdef class FirstOrder:
         self.rhs(t, &y[0], &o[0])
         return out
 
-    def rk4(self, double[::1] y0, double t0, double dt, long nsteps, Py_ssize_t[::1] watch,
-            long watch_every, long snap_every, long record_from, double bound):
-        """Classical RK4 with fixed step; no Python per step.
+    def rk4(self, double[::1] y0, *, double t0, double dt, long nsteps, Py_ssize_t[::1] watch,
+            long every, long snap_every, long strobe_every, long start, double bound):
+        """Classical RK4 with fixed step; no Python per step (stepping.run calls it).
 
-        Records y[watch] every `watch_every` steps and the whole y every `snap_every` steps
-        (0: never), from step `record_from` on. Stops early if y turns non-finite or a
-        coordinate leaves [-bound, bound]. Returns (t, watched, snaps, y_final, steps_done, ok).
+        Records y[watch] every `every` steps and the whole y every `snap_every` steps (0:
+        never) from step `start` on, and the whole y every `strobe_every` steps from step 0
+        (_Record). Stops early if y turns non-finite or a coordinate leaves [-bound, bound]
+        (checked every 64 steps). Returns a dict: the records (_Record.result), y (final),
+        t_final, steps (done) and status (STATUS_NAMES: ok or blew_up).
         """
         cdef int m = 2 * self.nf, i
         cdef long s
-        cdef _Record rec = _Record(nsteps, watch, watch_every, snap_every, record_from, m)
+        cdef _Record rec = _Record(nsteps, watch, every, snap_every, strobe_every, start, m)
         y_np = np.array(y0, dtype=float)
         cdef double[::1] y = y_np
         cdef double[::1] k1 = np.empty(m), k2 = np.empty(m), k3 = np.empty(m), k4 = np.empty(m)
         cdef double[::1] tmp = np.empty(m)
         cdef double t = t0, h2 = 0.5 * dt, h6 = dt / 6.0
-        cdef bint ok = True
+        cdef int status = ST_OK
         with nogil:
             for s in range(nsteps):
                 rec.take(s, t, &y[0])
@@ -658,10 +692,11 @@ cdef class FirstOrder:
                 t = t0 + (s + 1) * dt
                 _check_signals(s)
                 if s % 64 == 0 and not _bounded(&y[0], m, bound):
-                    ok = False
+                    status = ST_BLOW_UP
                     break
         done = s + 1 if nsteps > 0 else 0
-        return (*rec.result(), y_np, done, bool(ok))
+        rec.close(done, nsteps, t, &y[0])
+        return rec.result() | {"y": y_np, "t_final": t, "steps": done, "status": status}
 
     cdef void loads(self, double t, const double *q, const double *v, double *F) noexcept nogil:
         """F(q, v, t) = f_pot(q) + f_nc(q, v) + sum_j b_j g_j(p, t) on the free coordinates:
@@ -726,90 +761,6 @@ cdef class FirstOrder:
                                &self.pos[0], kb, nf, J, rows)
             self.asm._band_add(self.asm._part(NC_QD), &self.qfull[0], &self.vfull[0], cc,
                                &self.pos[0], kb, nf, J, rows)
-
-    def hht(self, double[::1] y0, double t0, double dt, long nsteps, Py_ssize_t[::1] watch,
-            long watch_every, long snap_every, long record_from, double bound, double alpha,
-            double tol=1e-10, int max_iter=12):
-        """HHT-alpha (Hilber-Hughes-Taylor) with Newton on the accelerations; no Python per step.
-
-        alpha in [-1/3, 0] (the caller's choice: runtime/dynamics.py): gamma = 1/2 - alpha,
-        beta = (1 - alpha)^2 / 4; second order, unconditionally stable for linear systems,
-        damps the stiff axial modes. Newton stops when max |delta q| <= tol (dimensionless
-        lengths); a step whose Newton fails from a_{n+1} = a_n is tried again from
-        q_{n+1} = q_n (genalpha's last retry: after the tip perturbation's release the stiff
-        modes dominate a_n). Same records and result as rk4, plus (newton_iterations_total,
-        worst_iterations) and ok = False also on a Newton failure.
-        """
-        cdef int n = self.nf, m = 2 * self.nf, i, it, rows = 2 * self.kb + 1
-        cdef double gam = 0.5 - alpha, bet = 0.25 * (1.0 - alpha) * (1.0 - alpha)
-        cdef long s, total_it = 0
-        cdef int worst = 0
-        cdef _Record rec = _Record(nsteps, watch, watch_every, snap_every, record_from, m)
-        y_np = np.array(y0, dtype=float)
-        cdef double[::1] y = y_np
-        cdef double[::1] a = np.zeros(n), a_new = np.zeros(n), q = np.zeros(n), v = np.zeros(n)
-        cdef double[::1] F = np.zeros(n), G_old = np.zeros(n), R = np.zeros(n)
-        cdef double[::1] Jb = np.zeros(rows * n)
-        cdef double t = t0, h = dt, dq, dqmax, h2 = dt * dt
-        cdef bint ok = True, converged
-        cdef int attempt
-        # initial acceleration: M a0 = -F(q0, v0, t0)
-        with nogil:
-            self.loads(t0, &y[0], &y[n], &G_old[0])
-            for i in range(n):
-                a[i] = -G_old[i]
-            _band_cholesky_solve(&self.mchol[0, 0], self.kb, n, &a[0])
-            for s in range(nsteps):
-                rec.take(s, t, &y[0])
-                converged = False
-                for attempt in range(2):
-                    for i in range(n):  # predictor a_n; if Newton fails, q_{n+1} = q_n
-                        if attempt == 0:
-                            a_new[i] = a[i]
-                        else:
-                            a_new[i] = -(y[n + i] / (bet * h) + (0.5 - bet) / bet * a[i])
-                    for it in range(max_iter):
-                        _newmark(n, h, bet, gam, &y[0], &a[0], &a_new[0], &q[0], &v[0])
-                        self.loads(t + h, &q[0], &v[0], &F[0])
-                        # R = M a_new + (1 + alpha) F_{n+1} - alpha F_n
-                        for i in range(n):
-                            R[i] = (1.0 + alpha) * F[i] - alpha * G_old[i]
-                        _rows_matvec_add(&self.mrow[0, 0], self.kb, n, &a_new[0], &R[0])
-                        self.tangent_rows(&q[0], &v[0], 1.0, (1.0 + alpha) * gam * h,
-                                          (1.0 + alpha) * bet * h2, &Jb[0])
-                        _rows_lu(&Jb[0], self.kb, n)
-                        _rows_lu_solve(&Jb[0], self.kb, n, &R[0])
-                        dqmax = 0.0
-                        for i in range(n):
-                            a_new[i] -= R[i]
-                            dq = fabs(bet * h2 * R[i])
-                            if dq > dqmax or not isfinite(dq):
-                                dqmax = dq if isfinite(dq) else 1e300
-                        total_it += 1
-                        if dqmax <= tol:
-                            converged = True
-                            break
-                    if it + 1 > worst:
-                        worst = it + 1
-                    if converged:
-                        break
-                if not converged:
-                    ok = False
-                    break
-                # accept: state, and F_n for the next step
-                _newmark(n, h, bet, gam, &y[0], &a[0], &a_new[0], &q[0], &v[0])
-                self.loads(t + h, &q[0], &v[0], &G_old[0])
-                for i in range(n):
-                    y[i] = q[i]
-                    y[n + i] = v[i]
-                    a[i] = a_new[i]
-                t = t0 + (s + 1) * h
-                _check_signals(s)
-                if not _bounded(&y[0], m, bound):
-                    ok = False
-                    break
-        done = s + 1 if nsteps > 0 else 0
-        return (*rec.result(), y_np, done, bool(ok), (int(total_it), int(worst)))
 
 
 cdef inline void _newmark(int n, double h, double bet, double gam, const double *y,

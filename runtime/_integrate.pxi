@@ -16,23 +16,62 @@ cdef inline void _hermite(double s, double h, const double *q0, const double *v0
     xd[0] = ((6 * s2 - 6 * s) * q0[i] / h + (3 * s2 - 4 * s + 1) * v0[i]
              + (6 * s - 6 * s2) * q1[i] / h + (3 * s2 - 2 * s) * v1[i])
 
+cdef inline long _samples(long k, long count, double start, double spacing, double t,
+                          double t_new, double hs, double t_eps, const double *y,
+                          const double *q1, const double *v1, int n, const Py_ssize_t *idx,
+                          int nidx, double *T, double *W) noexcept nogil:
+    """Samples on the grid start + k spacing (k < count) that fall in the step from t to
+    t_new = t + hs (to t_eps), by cubic Hermite interpolation from y = [q, v] at t and q1, v1
+    at t_new: T[k] the time and W[k * nidx + j] component idx[j] of the state (a position
+    below n, else a rate). Returns the first k not yet reached."""
+    cdef double t_k, s_int, x, xd
+    cdef int j
+    cdef Py_ssize_t c
+    while k < count:
+        t_k = start + k * spacing
+        if t_k > t_new + t_eps:
+            break
+        s_int = (t_k - t) / hs if hs > 0.0 else 0.0
+        if s_int < 0.0:
+            s_int = 0.0
+        if s_int > 1.0:
+            s_int = 1.0
+        T[k] = t_k
+        for j in range(nidx):
+            c = idx[j] if idx[j] < n else idx[j] - n
+            _hermite(s_int, hs, y, &y[n], q1, v1, c, &x, &xd)
+            W[k * nidx + j] = x if idx[j] < n else xd
+        k += 1
+    return k
 
-def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
+
+cdef long _grid_count(double start, double spacing, double t_end) noexcept:
+    """Points start + k spacing (k >= 0) before t_end (to 1e-9 of a spacing); 0 without a
+    spacing."""
+    if spacing <= 0.0 or start >= t_end:
+        return 0
+    return <long> ceil((t_end - start) / spacing - 1e-9)
+
+
+def genalpha(FirstOrder fo, double[::1] y0, *, double t0, double t_end, double h0,
              double alpha_m, double alpha_f, double gamma, double beta,
-             Py_ssize_t[::1] watch, double record_from, double record_dt,
-             double strobe_period=0.0, double atol=0.0, double rtol=0.0, double bound=1e6,
-             double newton_tol=1e-10, int max_iter=12, bint modified=True,
-             double slow_rate=0.2, double refactor_ratio=0.1, double h_min=1e-12,
-             double h_max=0.0, long max_steps=50000000, bint extrapolate=True, double keep_low=1.0,
-             double keep_high=1.2, bint consistent_force=True):
+             Py_ssize_t[::1] watch, double record_from, double record_dt, double snap_dt,
+             double strobe_period, double atol, double rtol, double bound, double newton_tol,
+             int max_iter, bint modified, double slow_rate, double refactor_ratio,
+             double h_min, double h_max, long max_steps, bint extrapolate, double keep_low,
+             double keep_high, bint consistent_force):
     """Generalized-alpha (Chung and Hulbert 1993) for y = [q, v] of eq. (5); no Python per step.
+
+    The one implicit loop: HHT-alpha (alpha_m = 0, alpha_f = -alpha) and Newmark (alpha_m =
+    alpha_f = 0) are its special cases, their coefficients mapped once in stepping.py; every
+    argument is given there (keywords, the defaults from runtime/defaults.py).
 
     Per step (residual convention of eq. 2, F = loads, M constant):
         (1 - am) M a_{n+1} + am M a_n + (1 - af) F(q_{n+1}, v_{n+1}, t_{n+1})
             + af F(q_n, v_n, t_n) = 0,
         q_{n+1} = q_n + h v_n + h^2 ((1/2 - beta) a_n + beta a_{n+1}),
         v_{n+1} = v_n + h ((1 - gamma) a_n + gamma a_{n+1}),
-    a_0 = -M^-1 F(q_0, v_0, t_0). am = 0, af = -alpha is FirstOrder.hht; am = af = 0 Newmark.
+    a_0 = -M^-1 F(q_0, v_0, t_0).
 
     Newton on a_{n+1} with the analytic iteration matrix (1 - am) M + (1 - af) gamma h C +
     (1 - af) beta h^2 K (FirstOrder.tangent_band), banded LU, converged when
@@ -45,8 +84,8 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
     (a) an iteration contracts by less than ``slow_rate`` (theta > slow_rate),
     (b) h differs from the factorised step by more than ``refactor_ratio`` (relative), or
     (c) Newton fails (the step is retried, with a fresh matrix, as below, before it counts
-    as a failure). ``modified=False`` rebuilds it every iteration (full Newton, as hht).
-    Predictor a_{n+1} = a_n (as hht), or with ``extrapolate`` and step control the linear
+    as a failure). ``modified=False`` rebuilds it every iteration (full Newton).
+    Predictor a_{n+1} = a_n, or with ``extrapolate`` and step control the linear
     extrapolation a_n + (a_n - a_{n-1}) h_n / h_{n-1} (7 % fewer iterations at u = 8: the
     error control keeps a smooth); not with a fixed step, where the stiff modes' a may
     alternate from step to step (96 elements: Newton then diverged at the second step). A
@@ -55,7 +94,8 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
     q_{n+1} = q_n, a_{n+1} = -(v_n / (beta h) + (1/2 - beta) a_n / beta): after a release from
     a point load (the tip perturbation) a_n is dominated by the stiff modes (|a_0| = 1e5 at
     144 elements), and a_{n+1} = a_n then moves q by h^2 a_n / 2 into the nonlinear range,
-    where Newton diverged at the first step on 96 and 144 elements.
+    where Newton diverged at the first step on 96 and 144 elements. ``consistent_force``:
+    F_{n+1} for the next step from the step's own equation (no evaluation), else evaluated.
 
     Step control (atol > 0 or rtol > 0; otherwise fixed h0, t_n = t0 + n h0): the local error
     of q is estimated as e = (beta - gamma/2 + 1/12) h^2 (a_{n+1} - a_n), the leading term of
@@ -64,40 +104,51 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
     when gamma = 1/2; for am != af, a_n approximates the acceleration at t_n + (am - af) h,
     which gives the -gamma/2 + 1/12). err = RMS_i e_i / (atol + rtol |q_i|); a step with
     err > 1 is rejected; the next step is h * min(2, max(0.2, 0.9 err^(-1/3))) (no growth right
-    after a rejection; h kept when the factor is in [keep_low, keep_high], default [1, 1.2], to
-    keep the factorisation).
+    after a rejection; h kept when the factor is in [keep_low, keep_high], to keep the
+    factorisation); at most h_max (0: no limit), at least h_min, at most max_steps steps.
     Steps are clipped so that t_end and, with strobe_period > 0, every t0 + k strobe_period is
     hit exactly: the distance r to the next such time is cut into ceil(r / h) equal steps.
 
-    Records the watched components of y on the uniform grid record_from + k record_dt
-    (k = 0, 1, ...; <= t_end) by cubic Hermite interpolation in the step (positions O(h^4),
-    rates O(h^3)), and the whole y at every strobe time t0 + k strobe_period (k >= 0).
+    Records, by cubic Hermite interpolation in the step (positions O(h^4), rates O(h^3);
+    exact at the step's ends): the watched components of y on the grid record_from + k
+    record_dt and the whole y on record_from + k snap_dt (k = 0, 1, ...; before t_end: the
+    window [record_from, t_end) of FirstOrder.rk4's records; spacing 0: none), and the whole
+    y at every strobe time t0 + k strobe_period <= t_end (k >= 0).
 
-    Returns a dict: t, watched (records), strobe_t, strobe_y, y (final), t_final, steps,
-    rejected, newton (iterations), factorisations, retries (fresh-matrix retries),
-    refactor_h and refactor_rate (rebuilds for rules b and a),
-    worst (most iterations of a step), err_sum (sum over steps of the RMS local error of q,
-    absolute), h_min_used, h_max_used, status (0 ok, 1 Newton failed at the smallest step or
-    fixed step, 2 blow-up beyond bound or non-finite, 3 max_steps, 4 local error above the
-    tolerance at the smallest step h_min, 5 stopped: fo.stop set from another thread) and t_fail.
+    Returns a dict: t, watched (records), snap_t, snaps, strobe_t, strobe_y, y (final),
+    t_final, steps, rejected, newton (iterations), factorisations, retries (fresh-matrix
+    retries), refactor_h and refactor_rate (rebuilds for rules b and a), worst (most
+    iterations of a step), err_sum (sum over steps of the RMS local error of q, absolute),
+    h_min_used, h_max_used, status (STATUS_NAMES: newton_failed at the smallest step or a
+    fixed step, blew_up beyond bound or non-finite, step_limit at max_steps,
+    tolerance_not_met at h_min, stopped: fo.stop set from another thread) and t_fail.
     """
     cdef int n = fo.nf, m = 2 * fo.nf, i, it, rows = 2 * fo.kb + 1, kb = fo.kb
     cdef bint adaptive = atol > 0.0 or rtol > 0.0
-    if t_end < t0 or h0 <= 0.0 or y0.shape[0] != m or record_dt < 0.0:
-        raise ValueError("need t_end >= t0, h0 > 0, record_dt >= 0 and y0 of 2 nf values")
-    cdef long n_rec = 0, n_str = 0, k_rec = 0, k_str = 0
-    if record_dt > 0.0 and record_from <= t_end:
-        n_rec = <long> ((t_end - record_from) / record_dt + 1e-9) + 1
+    if (t_end < t0 or h0 <= 0.0 or y0.shape[0] != m or record_dt < 0.0 or snap_dt < 0.0
+            or record_from < t0):
+        raise ValueError("need t_end >= t0, h0 > 0, record_dt >= 0, snap_dt >= 0, "
+                         "record_from >= t0 and y0 of 2 nf values")
+    cdef long n_str = 0, k_rec = 0, k_snap = 0, k_str = 0
+    cdef long n_rec = _grid_count(record_from, record_dt, t_end)
+    cdef long n_snap = _grid_count(record_from, snap_dt, t_end)
     if strobe_period > 0.0:
         n_str = <long> ((t_end - t0) / strobe_period + 1e-9) + 1
     cdef int nw = watch.shape[0]
     for i in range(nw):
         if watch[i] < 0 or watch[i] >= m:
             raise ValueError("watch indices must be in [0, 2 nf)")
+    cdef Py_ssize_t[::1] every_slot = np.arange(m, dtype=np.intp)
+    cdef Py_ssize_t[::1] wslot = watch if nw > 0 else every_slot  # a valid pointer
     rt_np, rw_np = np.empty(n_rec), np.empty((n_rec, nw))
+    pt_np, py_np = np.empty(n_snap), np.empty((n_snap, m))
     st_np, sy_np = np.empty(n_str), np.empty((n_str, m))
-    cdef double[::1] RT = rt_np, ST = st_np
-    cdef double[:, ::1] RW = rw_np, SY = sy_np
+    cdef double[::1] RT = rt_np, ST = st_np, PT = pt_np
+    cdef double[:, ::1] RW = rw_np, SY = sy_np, PY = py_np
+    cdef double *RWp = &RW[0, 0] if n_rec > 0 and nw > 0 else NULL  # never read if nw = 0
+    cdef double *RTp = &RT[0] if n_rec > 0 else NULL
+    cdef double *PYp = &PY[0, 0] if n_snap > 0 else NULL
+    cdef double *PTp = &PT[0] if n_snap > 0 else NULL
     y_np = np.array(y0, dtype=float)
     cdef double[::1] y = y_np
     cdef double[::1] a = np.zeros(n), a_new = np.zeros(n), q = np.zeros(n), v = np.zeros(n)
@@ -108,11 +159,11 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
     cdef double cm = 1.0 - alpha_m, cf = 1.0 - alpha_f
     cdef double ce = beta - 0.5 * gamma + 1.0 / 12.0
     cdef double t = t0, h = h0, hs = h0, h_fact = 0.0, t_new, target, r, dq, dqmax, dq_prev
-    cdef double err, sc, fac, x, xd, s_int, t_k, err_sum = 0.0, t_eps
+    cdef double err, sc, fac, err_sum = 0.0, t_eps
     cdef double hs_lo = 1e300, hs_hi = 0.0, theta = 0.0, eta = 1.0
     cdef long steps = 0, rejected = 0, total_it = 0, nfact = 0, retries = 0, n_sub
     cdef long by_h = 0, by_rate = 0
-    cdef int worst = 0, status = 0, attempt
+    cdef int worst = 0, status = ST_OK, attempt
     cdef bint stale = True, converged = False, after_reject = False, fresh, guess = False
     cdef bint plain_again = False
     cdef long nfixed = <long> ((t_end - t0) / h0 + 0.5) if not adaptive else 0
@@ -121,13 +172,12 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
         for i in range(n):
             a[i] = -G_old[i]
         _band_cholesky_solve(&fo.mchol[0, 0], fo.kb, n, &a[0])
-        # samples at t0
+        # samples at t0 (a step of length 0: the state itself)
         t_eps = 1e-12 * (fabs(t_end) + 1.0)
-        if n_rec > 0 and record_from <= t0 + t_eps:
-            RT[0] = t0
-            for i in range(nw):
-                RW[0, i] = y[watch[i]]
-            k_rec = 1
+        k_rec = _samples(0, n_rec, record_from, record_dt, t0, t0, 1.0, t_eps, &y[0], &y[0],
+                         &y[n], n, &wslot[0], nw, RTp, RWp)
+        k_snap = _samples(0, n_snap, record_from, snap_dt, t0, t0, 1.0, t_eps, &y[0], &y[0],
+                          &y[n], n, &every_slot[0], m, PTp, PYp)
         if n_str > 0:
             ST[0] = t0
             for i in range(m):
@@ -140,10 +190,10 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
             elif steps >= nfixed:
                 break
             if steps + rejected >= max_steps:
-                status = 3
+                status = ST_STEP_LIMIT
                 break
             if fo.stop:
-                status = 5
+                status = ST_STOPPED
                 break
             # the step: clipped onto t_end and the next strobe time
             if adaptive:
@@ -234,7 +284,7 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
                     h = 0.5 * hs
                     after_reject = True
                     continue
-                status = 1
+                status = ST_NEWTON_FAILED
                 break
             _newmark(n, hs, beta, gamma, &y[0], &a[0], &a_new[0], &q[0], &v[0])
             err = 0.0
@@ -251,7 +301,7 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
                 if not isfinite(sc):
                     sc = 1e300
                 if sc > 1.0 and hs <= 2.0 * h_min:
-                    status = 4
+                    status = ST_TOLERANCE_NOT_MET
                     break
                 if sc > 1.0:
                     rejected += 1
@@ -270,25 +320,11 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
                     h = hs * fac
                 after_reject = False
             err_sum += err
-            # accept: records in (t, t_new] by Hermite interpolation, then the state
-            while k_rec < n_rec:
-                t_k = record_from + k_rec * record_dt
-                if t_k > t_new + t_eps:
-                    break
-                s_int = (t_k - t) / hs
-                if s_int < 0.0:
-                    s_int = 0.0
-                if s_int > 1.0:
-                    s_int = 1.0
-                RT[k_rec] = t_k
-                for i in range(nw):
-                    if watch[i] < n:
-                        _hermite(s_int, hs, &y[0], &y[n], &q[0], &v[0], watch[i], &x, &xd)
-                        RW[k_rec, i] = x
-                    else:
-                        _hermite(s_int, hs, &y[0], &y[n], &q[0], &v[0], watch[i] - n, &x, &xd)
-                        RW[k_rec, i] = xd
-                k_rec += 1
+            # accept: the samples in (t, t_new], then the state
+            k_rec = _samples(k_rec, n_rec, record_from, record_dt, t, t_new, hs, t_eps, &y[0],
+                             &q[0], &v[0], n, &wslot[0], nw, RTp, RWp)
+            k_snap = _samples(k_snap, n_snap, record_from, snap_dt, t, t_new, hs, t_eps, &y[0],
+                              &q[0], &v[0], n, &every_slot[0], m, PTp, PYp)
             if consistent_force:  # F_{n+1} from the step's equation: no evaluation
                 for i in range(n):
                     F[i] = cm * a_new[i] + alpha_m * a[i]
@@ -317,11 +353,12 @@ def genalpha(FirstOrder fo, double[::1] y0, double t0, double t_end, double h0,
                     SY[k_str, i] = y[i]
                 k_str += 1
             if not _bounded(&y[0], m, bound):
-                status = 2
+                status = ST_BLOW_UP
                 break
-    return {"t": rt_np[:k_rec], "watched": rw_np[:k_rec], "strobe_t": st_np[:k_str],
-            "strobe_y": sy_np[:k_str], "y": y_np, "t_final": t, "steps": steps,
-            "rejected": rejected, "newton": total_it, "factorisations": nfact,
-            "retries": retries, "refactor_h": by_h, "refactor_rate": by_rate, "worst": worst, "err_sum": err_sum,
+    return {"t": rt_np[:k_rec], "watched": rw_np[:k_rec], "snap_t": pt_np[:k_snap],
+            "snaps": py_np[:k_snap], "strobe_t": st_np[:k_str], "strobe_y": sy_np[:k_str],
+            "y": y_np, "t_final": t, "steps": steps, "rejected": rejected, "newton": total_it,
+            "factorisations": nfact, "retries": retries, "refactor_h": by_h,
+            "refactor_rate": by_rate, "worst": worst, "err_sum": err_sum,
             "h_min_used": hs_lo if steps else 0.0, "h_max_used": hs_hi, "status": status,
             "t_fail": t if status else None}

@@ -22,17 +22,19 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from . import defaults as D
 from .dynamics import simulate
 from .eigen import spectrum, stability, track
 from .errors import ComputationError
 from .geometry import build_pipe
-from .integrators import RANGE_FLOOR, amplification, coefficients
+from .integrators import RANGE_FLOOR, amplification
 from .jsonable import plain
 from .model import Model
 from .spectra import dominant_frequency
 from .statics import continuation, solve_tangent
+from .stepping import Options, coefficients
 from .supports import Support
-from .timestep import choose_step
+from .timestep import choose_step, steps_covering
 
 #: Convergence order of the spatial error in the element size used by the estimators. Measured
 #: on the paper's L-pipe (docs/accuracy.md, spatial convergence): about 4 from 3 to 24
@@ -384,8 +386,8 @@ def predictability_horizon(t: np.ndarray, a: np.ndarray, b: np.ndarray,
 
 
 def response_estimate(model: Model, y0: np.ndarray, t_end: float, record_from: float = 0.0,
-                      dt: float | None = None, integrator: str = "rk4",
-                      hht_alpha: float = -0.05, period: float | None = None,
+                      dt: float | None = None, integrator: str = D.INTEGRATOR,
+                      hht_alpha: float = D.HHT_ALPHA, period: float | None = None,
                       probes: Sequence[float] = ()) -> ResponseEstimate:
     """Integrate eq. (5) from y0 at dt (dynamics.choose_step's rule if None) and at dt / 2;
     estimate the error of the dt run's response_quantities over [record_from, t_end] by
@@ -400,9 +402,10 @@ def response_estimate(model: Model, y0: np.ndarray, t_end: float, record_from: f
     step = choose_step(model, np.asarray(y0)[:n], dt, period=period, integrator=integrator)
     h = step.dt
     p = INTEGRATOR_ORDER[integrator]
-    window = (math.ceil(record_from / h - 1e-9) * h, math.floor(t_end / h + 1e-9) * h)
-    runs = [simulate(model, y0, window[1] + h, step=replace(step, dt=h / k), record_from=0.0,
-                     integrator=integrator, hht_alpha=hht_alpha) for k in (1, 2)]
+    window = (steps_covering(record_from, h) * h, math.floor(t_end / h + 1e-9) * h)
+    runs = [simulate(model, y0, window[1] + h, Options(
+        method=integrator, step=replace(step, dt=h / k), record_from=0.0, hht_alpha=hht_alpha))
+        for k in (1, 2)]
     coarse, fine = runs
     m = coarse.t.size
     horizon = predictability_horizon(coarse.t, coarse.tip, fine.tip[::2][:m])
@@ -493,7 +496,7 @@ HHT_ORDER_RANGE = (1.0, 2.0)
 
 def coarse_step_estimate(model: Model, y0: np.ndarray, t_end: float, step, t: np.ndarray,
                          tip: np.ndarray, rate: np.ndarray, first: int, every: int,
-                         integrator: str, hht_alpha: float = -0.05,
+                         integrator: str, hht_alpha: float = D.HHT_ALPHA,
                          period: float | None = None) -> ResponseEstimate:
     """Step doubling on a run already made (cheap: the extra runs cost 1/2, or 1/2 + 1/4).
 
@@ -516,9 +519,9 @@ def coarse_step_estimate(model: Model, y0: np.ndarray, t_end: float, step, t: np
     dropped = ""
     for f in factors:
         try:
-            r = simulate(model, y0, t_end, step=replace(step, dt=f * h),
-                         record_from=start * h, every=spacing // f, integrator=integrator,
-                         hht_alpha=hht_alpha)
+            r = simulate(model, y0, t_end, Options(
+                method=integrator, step=replace(step, dt=f * h), record_from=start * h,
+                every=spacing // f * f * h, hht_alpha=hht_alpha))
         except ComputationError:
             if f == factors[0]:
                 raise
@@ -566,12 +569,12 @@ def coarse_step_estimate(model: Model, y0: np.ndarray, t_end: float, step, t: np
 
 
 def linearised_error(integrator: str, omega: float, h: float,
-                     hht_alpha: float = -0.05) -> tuple[float, float]:
+                     hht_alpha: float = D.HHT_ALPHA) -> tuple[float, float]:
     """(relative frequency error, numerical damping ratio) of the fixed-step integrator on
     the undamped oscillator x'' + omega^2 x = 0 at step h: |w_num - omega| / omega and
     -ln|lambda| / (w_num h), lambda the principal eigenvalue of the amplification (RK4:
     R(i omega h), R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24; HHT: the Hilber-Hughes-Taylor
-    matrix of integrators.coefficients). Small for omega h << 1: RK4 (omega h)^4 / 120 and
+    matrix of stepping.coefficients). Small for omega h << 1: RK4 (omega h)^4 / 120 and
     (omega h)^5 / 144, HHT about (omega h)^2 / 12 and -alpha omega h / 2."""
 
     wh = float(omega) * h

@@ -54,6 +54,7 @@ from .scene import (
     StabilityAnalysis,
     StaticAnalysis,
 )
+from .timestep import step_onto
 
 #: Estimated wall time (s) above which a run is refused unless allow_large (--allow-large).
 TIME_LIMIT = 3600.0
@@ -261,7 +262,7 @@ def _dt(scene: Scene, mesh: _Mesh, dt: float | None, period: float | None) -> fl
     elif dt is None:
         dt = mesh.rk4_dt()
     if period:
-        dt = period / math.ceil(period / dt - 1e-9)
+        dt = step_onto(period, dt)
     return dt
 
 

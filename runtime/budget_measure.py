@@ -11,11 +11,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from . import defaults as D
 from . import dynamics, eigen, statics, timestep
 from .budget import OMEGA_4
+from .errors import ComputationError
 from .geometry import paper_l_pipe
 from .model import Model, Parameters
+from .stepping import Options
 from .supports import Support
 
 
@@ -25,7 +26,9 @@ def measure(per_segment: Sequence[int] = (4, 16, 32, 48), repeat: int = 3) -> di
 
     The machine is shared: run it when the load is low (timings grew up to 13-fold at load 8
     on 2 cores). HHT is taken from the sizes whose first steps converge (at 144 elements the
-    compiled HHT Newton fails at the first step with this step size).
+    compiled HHT Newton fails at the first step with this step size). The runs are
+    dynamics.simulate's at a given step (no step choice): HHT with its modified Newton, as
+    the analyses run it.
     """
     def best(fn, times: int = repeat) -> float:
         out = math.inf
@@ -65,17 +68,20 @@ def measure(per_segment: Sequence[int] = (4, 16, 32, 48), repeat: int = 3) -> di
         finally:
             statics.tangent_and_scale = original
         path_tangents = steps  # one solve each (statics._path_tangent)
-        rhs = m.first_order()
         dt = timestep.choose_step(m, q).dt
         y0 = np.r_[q, np.zeros(m.n_free)]
-        watch = np.zeros(0, dtype=np.intp)
         k_rk4, k_hht = 4000, 2000
         forced = Model(m.pipe, m.supports, Parameters(beta=0.5, Pi0=1e4, u=5.0, d0=0.01,
                                                       omega=17.5), flow=True, base=True)
         q_f = statics.continuation(forced, [5.0]).q[0][forced.free]
         y_f = np.r_[dynamics.tip_perturbation(forced, q_f, (0.0, 1e-3)), np.zeros(m.n_free)]
-        hht = forced.first_order()
         dt_hht = 2 * np.pi / (40 * OMEGA_4)  # a forced sweep's step: 2 to 3 Newton iterations
+
+        def hht(steps: int) -> None:
+            dynamics.simulate(forced, y_f, steps * dt_hht,
+                              Options(method="hht", dt=dt_hht, every=0.0))
+
+        hht_ok = _runs(lambda: hht(10))
         rows.append({
             "n_el": n_el, "n": n,
             "tangent": best(lambda: statics.tangent_and_scale(m, q)),
@@ -83,10 +89,10 @@ def measure(per_segment: Sequence[int] = (4, 16, 32, 48), repeat: int = 3) -> di
             "eig": best(lambda: eigen.spectrum(m, q)),
             "modes": best(lambda: eigen.spectrum(m, q, with_modes=True), 1),
             "per_step": (calls[0] + path_tangents) / steps,
-            "rk4": best(lambda: rhs.rk4(y0, 0.0, dt, k_rk4, watch, 0, 0, 0, 1e6)) / k_rk4,
-            "hht": best(lambda: hht.hht(y_f, 0.0, dt_hht, k_hht, watch, 0, 0, 0, 1e6, D.HHT_ALPHA))
-            / k_hht,
-            "hht_ok": bool(hht.hht(y_f, 0.0, dt_hht, 10, watch, 0, 0, 0, 1e6, D.HHT_ALPHA)[5]),
+            "rk4": best(lambda: dynamics.simulate(m, y0, k_rk4 * dt,
+                                                  Options(dt=dt, every=0.0))) / k_rk4,
+            "hht": best(lambda: hht(k_hht)) / k_hht if hht_ok else math.nan,
+            "hht_ok": hht_ok,
             "dense_newton": peak(lambda: statics.solve(m, m.q0[m.free]), dense),
             "dense_eig": peak(lambda: eigen.spectrum(m, q), dense),
             "dense_modes": peak(lambda: eigen.spectrum(m, q, with_modes=True), dense),
@@ -108,6 +114,15 @@ def measure(per_segment: Sequence[int] = (4, 16, 32, 48), repeat: int = 3) -> di
         "DENSE_STEPPING": big["dense_stepping"],
         "rows": rows,
     }
+
+
+def _runs(fn) -> bool:
+    """Whether the run goes through (no ComputationError)."""
+    try:
+        fn()
+    except ComputationError:
+        return False
+    return True
 
 
 if __name__ == "__main__":  # python -m ancfpipe.budget_measure: the per-unit costs

@@ -29,9 +29,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .dynamics import Response, simulate
+from .dynamics import simulate
 from .model import Model
 from .spectra import STATIC_AMPLITUDE, maxima, on_period, spectral_lines
+from .stepping import Options, Run
+from .timestep import steps_covering, steps_in
 
 if TYPE_CHECKING:
     from .lyapunov import Exponents
@@ -172,7 +174,7 @@ def classify_samples(samples: np.ndarray, omega: float, periods: int, scale: flo
 
 def steady_motion(model: Model, y0: np.ndarray, transient: float, record: float,
                   lyapunov_time: float, t0: float = 0.0, coordinate: int = 0,
-                  max_period: int = 8, recur: float = 1e-3) -> tuple[dict, Response]:
+                  max_period: int = 8, recur: float = 1e-3) -> tuple[dict, Run]:
     """Run, sample and classify the steady motion from y0 at t0 (the sweep's start).
 
     Forced: whole forcing periods covering ``transient`` are dropped, then ``record`` is
@@ -184,13 +186,13 @@ def steady_motion(model: Model, y0: np.ndarray, transient: float, record: float,
     forced = bool(model.base and model.params.d0 != 0.0)
     omega = model.params.omega if forced else None
     period = 2 * math.pi / omega if forced else None
-    t_skip = t0 + (math.ceil(transient / period - 1e-9) * period if forced else transient)
-    r = simulate(model, y0, t_skip + record, t0=t0, record_from=t_skip, period=period)
+    t_skip = t0 + (steps_covering(transient, period) * period if forced else transient)
+    r = simulate(model, y0, t_skip + record, Options(record_from=t_skip, period=period), t0=t0)
     ref = model.tip(model.q0)
     x = r.tip[:, coordinate] - ref[coordinate]
     dt = r.step.dt
     if forced:
-        per = int(round(period / dt))
+        per = steps_in(period, dt)
         samples = x[::per]
     else:
         k = maxima(x)

@@ -43,10 +43,10 @@ from .map_continuation import (
     stability_changes,
 )
 from .model import Model
-from .record import BLOW_UP
 from .shooting import floquet, period_map
 from .statics import continuation as static_path
-from .timestep import choose_step
+from .stepping import Options
+from .timestep import choose_step, steps_covering
 
 DU = 1e-6  # central-difference step in u for dP/du
 
@@ -92,24 +92,17 @@ def _map(model: Model, y: np.ndarray, T: float, u: float, steps: int):
 
 
 def _du(model: Model, y: np.ndarray, T: float, u: float, steps: int) -> np.ndarray:
-    w = np.zeros(1, np.intp)
     out = []
     for s in (1.0, -1.0):
         model.set(u=u + s * DU)
-        r = model.first_order().rk4(y, 0.0, T / steps, steps, w, 0, 0, 0, BLOW_UP)
-        out.append(r[3])
+        out.append(simulate(model, y, T, Options(dt=T / steps, every=0.0)).y)
     model.set(u=u)
     return (out[0] - out[1]) / (2 * DU)
 
 
 def _amplitude(model: Model, y0: np.ndarray, T: float, steps: int) -> float:
-    i = model.pipe.tip_node * 4
-    pos = -np.ones(model.pipe.n_coords, dtype=int)
-    pos[model.free] = np.arange(model.n_free)
-    w = np.array([pos[i]], np.intp)
-    _, W, _, _, _, _ = model.first_order().rk4(y0, 0.0, T / steps, steps + 1, w, 1, 0, 0,
-                                                BLOW_UP)
-    return float(0.5 * (W[:, 0].max() - W[:, 0].min()))
+    x = simulate(model, y0, (steps + 1) * (T / steps), Options(dt=T / steps)).tip[:, 0]
+    return float(0.5 * (x.max() - x.min()))
 
 
 def _newton(model, X, steps, extra, tol, max_iter):
@@ -304,16 +297,16 @@ def pipe_period_map(model: Model, steps: int) -> PeriodMap:
     t = 0 (the forcing phase sin(omega t) = 0), Phi from the variational equations (the
     exact derivative of the RK4 map), dP/domega by central differences (relative step
     DOMEGA; the step T / steps and the forcing both move)."""
-    w = np.zeros(1, np.intp)
 
     def plain(y, omega):
         model.set(omega=omega)
         T = 2 * math.pi / omega
-        r = model.first_order().rk4(y, 0.0, T / steps, steps, w, 0, 0, 0, BLOW_UP)
-        if not r[5]:
-            raise ComputationError(f"the motion blew up within one forcing period at omega "
-                                   f"= {omega:.6g}; take a smaller continuation step")
-        return r[3]
+        try:
+            return simulate(model, y, T, Options(dt=T / steps, every=0.0)).y
+        except ComputationError as err:
+            err.add_note(f"within one forcing period at omega = {omega:.6g}; take a smaller "
+                         "continuation step")
+            raise
 
     def pmap(y, omega):
         d = DOMEGA * omega
@@ -328,17 +321,12 @@ def pipe_period_map(model: Model, steps: int) -> PeriodMap:
 def _forced_amplitude(model: Model, steps: int, coordinate: int = 0) -> Callable:
     """Half peak-to-peak of the tip coordinate over one forcing period from y (dimensionless
     length), every RK4 step."""
-    i = model.pipe.tip_node * 4 + coordinate
-    pos = -np.ones(model.pipe.n_coords, dtype=int)
-    pos[model.free] = np.arange(model.n_free)
-    watch = np.array([pos[i]], np.intp)
 
     def amplitude(y, omega):
         model.set(omega=omega)
         T = 2 * math.pi / omega
-        _, W, _, _, _, _ = model.first_order().rk4(y, 0.0, T / steps, steps + 1, watch, 1, 0,
-                                                    0, BLOW_UP)
-        return float(0.5 * (W[:, 0].max() - W[:, 0].min()))
+        x = simulate(model, y, (steps + 1) * (T / steps), Options(dt=T / steps)).tip
+        return float(0.5 * (x[:, coordinate].max() - x[:, coordinate].min()))
 
     return amplitude
 
@@ -372,8 +360,8 @@ def forced_branch(model: Model, q_eq: np.ndarray, omega_start: float, omega_stop
 
         model.set(omega=omega_start)
         T = 2 * math.pi / omega_start
-        t_end = math.ceil(time / T - 1e-9) * T
-        return simulate(model, y_eq, t_end, record_from=t_end, period=T).y
+        t_end = steps_covering(time, T) * T
+        return simulate(model, y_eq, t_end, Options(record_from=t_end, period=T)).y
 
     y = after(transient) if transient > 0.0 else y_eq
     longer = max(2 * transient, RESTART_TRANSIENT)

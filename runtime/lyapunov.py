@@ -23,10 +23,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._core import Variational
+from .dynamics import simulate
 from .errors import ComputationError, InputError
 from .model import Model
 from .record import BLOW_UP
-from .timestep import StepChoice, choose_step
+from .stepping import Options
+from .timestep import StepChoice, choose_step, steps_covering, steps_in
 
 
 @dataclass(frozen=True)
@@ -80,7 +82,7 @@ def from_logs(logs: np.ndarray, interval: float, align: float = 0.0, batches: in
         batches: number of batch means (>= 2); the averaged part is cut into this many.
     """
     logs = np.atleast_2d(np.asarray(logs, float))
-    skip = int(math.ceil(align / interval - 1e-9))
+    skip = steps_covering(align, interval)
     used = logs[skip:]
     per = used.shape[0] // batches
     if batches < 2 or per < 1:
@@ -128,21 +130,22 @@ def lyapunov(model: Model, y0: np.ndarray, duration: float, t0: float = 0.0, k: 
     if step is None:
         step = choose_step(model, y0[:n], period=period)
     h = step.dt
-    every = max(1, int(round((renorm if renorm is not None else (period or 0.05)) / h)))
-    rhs = model.first_order()
+    every = max(1, steps_in(renorm if renorm is not None else (period or 0.05), h))
     t = t0
     if transient > 0.0:
-        steps = int(math.ceil(transient / h - 1e-9))
-        _, _, _, y0, done, ok = rhs.rk4(y0, t0, h, steps, np.zeros(1, np.intp), 0, 0, steps,
-                                        BLOW_UP)
-        if not ok:
-            raise ComputationError(f"the motion blew up at t = {t0 + done * h:.6g} during the "
-                                   "transient (check u and d0, or the step)")
+        steps = steps_covering(transient, h)
+        try:
+            y0 = simulate(model, y0, t0 + steps * h, Options(step=step, every=0.0), t0=t0).y
+        except ComputationError as err:
+            err.add_note("in the transient before the Lyapunov exponents")
+            raise
         t = t0 + steps * h
+    rhs = model.first_order()
     rng = np.random.default_rng(seed)
     V0 = np.ascontiguousarray(np.linalg.qr(rng.standard_normal((2 * n, k)))[0].T)
     nsteps = every * max(1, int(round(duration / (every * h))))
-    logs, y, _, done, ok = Variational(rhs).benettin(y0, V0, t, h, nsteps, every, BLOW_UP)
+    logs, y, _, done, ok = Variational(rhs).benettin(y0, V0, t0=t, dt=h, nsteps=nsteps,
+                                                     every=every, bound=BLOW_UP)
     if not ok:
         raise ComputationError(f"the motion or its tangent blew up at t = {t + done * h:.6g} "
                                "(check u and d0, or renormalise more often)")

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: MIT
 """What a time integration records: the tip's slots in the state, the record's memory.
 
-The stepping loops (dynamics, integrators) record the tip every few steps and whole states
+The stepping loops (stepping.run) record the tip every few steps and whole states
 now and then; the buffers are sized, and refused when too large, before any allocation.
 """
 
@@ -24,25 +24,30 @@ def tip_slots(model: Model) -> tuple[np.ndarray, np.ndarray]:
     return pos[i:i + 2], model.q0[i:i + 2]
 
 
-def record_bytes(model: Model, nsteps: int, start: int, every: int, snap_every: int,
-                 watched: int) -> int:
-    """Bytes of the record buffers of a run (_core's _Record: times and watched coordinates
-    every ``every`` steps, whole states every ``snap_every``) plus their copies made here (tip
-    and tip rate, snapshots in full coordinates)."""
-    n_rec = max(0, nsteps - start)
-    rows = n_rec // every + 1 if every > 0 else 0
-    snaps = n_rec // snap_every + 1 if snap_every > 0 else 0
+def sample_bytes(model: Model, rows: int, snaps: int, watched: int) -> int:
+    """Bytes of ``rows`` records (a time and ``watched`` components) and ``snaps`` whole
+    states in a loop's buffers, plus their copies made in Python (tip and tip rate,
+    snapshots in full coordinates)."""
     return 8 * (rows * (1 + watched + 4) + snaps * (2 * model.n_free + model.pipe.n_coords))
 
 
-def check_record(model: Model, nsteps: int, start: int, every: int, snap_every: int,
-                  watched: int, h: float) -> None:
-    """Refuse, before allocating, record buffers beyond budget.memory_limit()."""
-    need = record_bytes(model, nsteps, start, every, snap_every, watched)
+def record_bytes(model: Model, nsteps: int, start: int, every: int, snap_every: int,
+                 watched: int) -> int:
+    """Bytes of the record buffers of a fixed-step run (_core's _Record: times and watched
+    coordinates every ``every`` steps, whole states every ``snap_every``) and their copies."""
+    n_rec = max(0, nsteps - start)
+    rows = n_rec // every + 1 if every > 0 else 0
+    snaps = n_rec // snap_every + 1 if snap_every > 0 else 0
+    return sample_bytes(model, rows, snaps, watched)
+
+
+def check_record(model: Model, rows: int, snaps: int, watched: int, what: str) -> None:
+    """Refuse, before allocating, record buffers beyond memory.memory_limit(): ``rows``
+    records of ``watched`` components and ``snaps`` whole states of the run ``what`` (its
+    steps, for the message)."""
+    need = sample_bytes(model, rows, snaps, watched)
     if need > memory_limit():
-        samples = max(0, nsteps - start) // max(every, 1)
         raise ComputationError(
-            f"recording {samples:.3g} samples ({nsteps:.3g} steps of dt = {h:.4g}) needs "
-            f"{size(need)} of memory, more than {size(memory_limit())} (the safe share of this "
-            "machine's RAM); record less: a shorter t_end, a later record_from or a larger "
-            "output_every")
+            f"recording {rows:.3g} samples ({what}) needs {size(need)} of memory, more than "
+            f"{size(memory_limit())} (the safe share of this machine's RAM); record less: a "
+            "shorter t_end, a later record_from or a larger output_every")

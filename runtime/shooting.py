@@ -27,10 +27,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._core import FirstOrder, Variational
+from .dynamics import simulate
 from .errors import ComputationError, InputError
 from .model import Model
-from .record import BLOW_UP, tip_slots
-from .timestep import choose_step
+from .record import BLOW_UP
+from .stepping import Options
+from .timestep import choose_step, steps_in
 
 UNIT_TOL = 1e-6  # |mu| within this of 1 counts as on the unit circle
 
@@ -107,8 +109,9 @@ def period_map(model: Model, y0: np.ndarray, t0: float, period: float, steps: in
                rhs: FirstOrder | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(P(y0), Phi) over ``steps`` RK4 steps of period / steps from t0."""
     rhs = model.first_order() if rhs is None else rhs
-    yT, Phi, done, ok = Variational(rhs).monodromy(np.asarray(y0, float), t0,
-                                                         period / steps, steps, BLOW_UP)
+    yT, Phi, done, ok = Variational(rhs).monodromy(np.asarray(y0, float), t0=t0,
+                                                   dt=period / steps, nsteps=steps,
+                                                   bound=BLOW_UP)
     if not ok:
         raise ComputationError(f"the motion blew up at t = {t0 + done * period / steps:.6g} "
                                "within one period of the shooting guess; start from a state "
@@ -148,7 +151,7 @@ def shoot(model: Model, y_guess: np.ndarray, t0: float = 0.0, periods: int = 1,
                              "use 1 for period-1, n for period-n")
         T = periods * 2 * math.pi / model.params.omega
     if steps is None:
-        steps = int(round(T / choose_step(model, y[:n], period=T).dt))
+        steps = steps_in(T, choose_step(model, y[:n], period=T).dt)
     rhs = model.first_order()
     history = []
     for it in range(1, max_iter + 1):
@@ -189,17 +192,10 @@ def shoot(model: Model, y_guess: np.ndarray, t0: float = 0.0, periods: int = 1,
 def orbit_tip(model: Model, orbit: PeriodicOrbit) -> tuple[np.ndarray, np.ndarray]:
     """(t, tip (X, Y)) at every RK4 step over one period of the orbit (the full tip
     coordinates, not relative to the reference)."""
-    slots, fixed = tip_slots(model)
-    watch = np.array([s for s in slots if s >= 0], np.intp)
-    t, W, _, _, _, ok = model.first_order().rk4(orbit.y0, orbit.t0, orbit.dt, orbit.steps + 1,
-                                                watch if watch.size else np.zeros(1, np.intp),
-                                                1, 0, 0, BLOW_UP)
-    if not ok:
-        raise ComputationError("the orbit blew up when replayed; shoot it again")
-    tip = np.tile(np.asarray(fixed, float), (t.size, 1))
-    k = 0
-    for c in range(2):
-        if slots[c] >= 0:
-            tip[:, c] = W[:, k]
-            k += 1
-    return t, tip
+    try:
+        r = simulate(model, orbit.y0, orbit.t0 + (orbit.steps + 1) * orbit.dt,
+                     Options(dt=orbit.dt), t0=orbit.t0)
+    except ComputationError as err:
+        err.add_note("the orbit replayed: shoot it again")
+        raise
+    return r.t, r.tip

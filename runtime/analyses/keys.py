@@ -36,7 +36,7 @@ def _step(scene: Scene, model: Model, q_free: np.ndarray, dt: float | None, fiel
 #: errors.param in ComputationError messages).
 SCENE_KEYS = {name: f"numerics.{name}" for name in
               ("dt", "integrator", "newton_tol", "u_step", "gauss_points", "hht_alpha",
-               "steps_per_period")} | {"perturb_tip": "analysis.response.perturb_tip"}
+               "steps_per_period", "tolerance")} | {"perturb_tip": "analysis.response.perturb_tip"}
 
 
 def scene_error(err: InputError, scene: Scene, keys: dict[str, str] | None = None

@@ -18,6 +18,7 @@ from ..model import Model
 from ..scene_types import ResponseAnalysis, Scene
 from ..spectra import dominant_frequency, on_period
 from ..steady import tip_reference
+from ..timestep import steps_covering, steps_in
 from .common import Result, equilibrium, plotting
 from .keys import _dt_field, _step, scene_error, scene_keys
 from .presentation import Progress, _nice_factor, _shapes, _u_label
@@ -54,8 +55,8 @@ def run(scene: Scene, model: Model, analysis: ResponseAnalysis, outdir: Path,
     step = _step(scene, model, q_free, a.dt, _dt_field(scene, a.dt, "analysis.response.dt"),
                  None if period is None else period / every)
     h = step.dt
-    per_period = int(round(period / h)) if period is not None else None
-    first = math.ceil(a.record_from / h / every - 1e-9) * every  # a multiple of every
+    per_period = steps_in(period, h) if period is not None else None
+    first = steps_covering(a.record_from / h, every) * every  # a multiple of every
     snap_every = max(1, int(round(a.t_end / h - first)) // SNAPSHOTS)
     if progress is not None:
         progress(f"response: {_u_label(model)}, t = 0 .. {a.t_end:g}, {step.note}")
@@ -77,16 +78,16 @@ def run(scene: Scene, model: Model, analysis: ResponseAnalysis, outdir: Path,
         "u": float(a.u), "window": window,
         "tip_min": [e[0] for e in extremes] if t.size else None,
         "tip_max": [e[1] for e in extremes] if t.size else None,
-        "dominant_omega": dominant, "dt": h, "steps": r.work["steps"],
-        "integrator": r.integrator, "tolerance": scene.numerics.tolerance,
-        "work": r.work,
+        "dominant_omega": dominant, "dt": h, "steps": r.steps,
+        "integrator": r.method, "tolerance": scene.numerics.tolerance,
+        "work": _work(r),
     }
     summary["classification"] = _classification(model, a, t, disp[:, 0], r)
     summary["error"] = response_error(scene, model, a, r, y0, step, first, every, period,
                                        summary, progress)
     if not len(r.snaps):
-        summary["shapes"] = (f"not recorded: the {r.integrator} run of integrators.integrate "
-                             "keeps the tip only (no response_shapes.png)")
+        summary["shapes"] = (f"not recorded: the {r.method} run estimates its own error "
+                             "and keeps the tip only (no response_shapes.png)")
     pngs = []
     label = _u_label(model)
     if plot and t.size >= 4:
@@ -107,6 +108,15 @@ def run(scene: Scene, model: Model, analysis: ResponseAnalysis, outdir: Path,
               "snap_t": r.snap_t, "snaps": r.snaps, "q_static": q_eq, "y_final": r.y,
               "poincare": poincare if poincare is not None else np.zeros((0, 2))}
     return summary, arrays, pngs
+
+
+def _work(r) -> dict:
+    """The run's steps, rejected steps and Newton iterations; with its own error estimate
+    also its factorisations and the totals over every run made (``total``)."""
+    work = {"steps": r.steps, "rejected": r.rejected, "newton": r.newton}
+    if r.error:
+        work |= {"factorisations": r.factorisations, "total": dict(r.work)}
+    return work
 
 
 def _classification(model: Model, a: ResponseAnalysis, t: np.ndarray, x: np.ndarray,

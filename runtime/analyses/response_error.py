@@ -20,7 +20,7 @@ def response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.nd
                     step, first: int, every: int, period: float | None, summary: dict,
                     progress: Progress | None) -> dict:
     """Response ``error`` (docs/scenes.md, "Errors in summary.json"): relative errors of the
-    reported quantities in integrators.integrate's keys (``tip_x_range``, ``frequency``,
+    reported quantities in stepping.quantities' keys (``tip_x_range``, ``frequency``,
     ``strobe``, ``max``) and absolute ones of ``tip_min``/``tip_max``, with ``how``.
 
     genalpha / newmark / a tolerance: the integrator's own estimate (a second run). Fixed-step
@@ -42,7 +42,7 @@ def response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.nd
            "its rate; tip_sampling bounds its error, (omega dt_rec)^4 / 384 of the half "
            "range (raw samples: (omega dt_rec)^2 / 8)"]
     if r.error:
-        how.append(f"integrator ({r.integrator}): {r.error.get('how', '')}")
+        how.append(f"integrator ({r.method}): {r.error.get('how', '')}")
         fields.update({k: v for k, v in r.error.items() if k != "how"})
         fields["dt_half"] = ("not estimated: the integrator's own estimate (a second run) is "
                              "the one given")
@@ -51,13 +51,13 @@ def response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.nd
         how.append("not estimated: fewer than 4 samples recorded")
         return error_entry(how, t0, **fields)
     cheap = None
-    if r.integrator == "rk4" and 2.0 * h > accuracy.RK4_DOUBLING_LIMIT * step.dt_max:
+    if r.method == "rk4" and 2.0 * h > accuracy.RK4_DOUBLING_LIMIT * step.dt_max:
         why = (f"2 dt = {2 * h:.4g} is above {accuracy.RK4_DOUBLING_LIMIT:g} of the RK4 "
                f"stability limit {step.dt_max:.4g}")
     else:
         try:
             cheap = accuracy.coarse_step_estimate(
-                model, y0, a.t_end, step, r.t, r.tip, r.tip_rate, first, every, r.integrator,
+                model, y0, a.t_end, step, r.t, r.tip, r.tip_rate, first, every, r.method,
                 num.hht_alpha, period)
         except ComputationError as err:
             why = f"the run at 2 dt = {2 * h:.4g} failed ({' '.join(str(err).split()[:12])} ...)"
@@ -69,9 +69,9 @@ def response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.nd
         horizon = cheap.horizon
         fields["horizon_how"] = cheap.note
     else:
-        fields.update(_linearised(r.integrator, summary["dominant_omega"], h, num.hht_alpha,
+        fields.update(_linearised(r.method, summary["dominant_omega"], h, num.hht_alpha,
                                   a.t_end, period is not None))
-        how.append(f"linearised: the {r.integrator} amplification at dominant_omega and dt "
+        how.append(f"linearised: the {r.method} amplification at dominant_omega and dt "
                    f"({why}): frequency error, numerical damping_ratio and the phase error "
                    "at t_end; an indication only, not shown honest: the higher modes and "
                    "harmonics are not included (set numerics.error_estimate = true for "
@@ -80,7 +80,7 @@ def response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.nd
         if progress is not None:
             progress("response: error estimate, a second run at dt / 2")
         est = accuracy.response_estimate(model, y0, a.t_end, first * h, dt=h,
-                                         integrator=r.integrator, hht_alpha=num.hht_alpha,
+                                         integrator=r.method, hht_alpha=num.hht_alpha,
                                          period=period)
         fine = _pointwise(_quantity_errors(est), chaotic, est.horizon)
         fine["horizon_how"] = est.note

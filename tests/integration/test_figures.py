@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from ancfpipe import analyses, dynamics, scenes, timestep
 from ancfpipe.scene import load_scene
+from ancfpipe.stepping import Options
 from scipy.signal import find_peaks
 
 
@@ -33,8 +34,8 @@ def test_fig8a_resonance_peaks(tmp_path):
         period = 2 * math.pi / om
         step = timestep.choose_step(model, q, period=period, integrator="hht")
         n_tr = math.ceil(8.0 / period)
-        r = dynamics.simulate(model, y0, (n_tr + 2) * period, step=step, integrator="hht",
-                              record_from=n_tr * period)
+        r = dynamics.simulate(model, y0, (n_tr + 2) * period, Options(
+            method="hht", step=step, record_from=n_tr * period))
         amp.append(np.ptp(r.tip[:, 0]))
         y0 = r.y  # warm start, as the sweep does
     amp = np.array(amp)

@@ -8,6 +8,7 @@ from dataclasses import replace
 import cases
 import numpy as np
 from ancfpipe import dynamics, statics, timestep
+from ancfpipe.stepping import Options
 
 
 def _start(model, u):
@@ -24,8 +25,9 @@ def test_limit_cycle_amplitude_matches_rk4():
     """u = 8 (flutter): the cycle's peak-to-peak tip motion agrees to 1e-3 relative."""
     m = cases.l_cantilever(0.5)
     y0 = _start(m, 8.0)
-    rk = dynamics.simulate(m, y0, 50.0, every=20)
-    hht = dynamics.simulate(m, y0, 50.0, integrator="hht", every=1)
+    step = timestep.choose_step(m, y0[:m.n_free])
+    rk = dynamics.simulate(m, y0, 50.0, Options(step=step, every=20 * step.dt))
+    hht = dynamics.simulate(m, y0, 50.0, Options(method="hht"))
     a_rk, a_hht = _amplitude(rk, 35.0), _amplitude(hht, 35.0)
     np.testing.assert_allclose(a_hht, a_rk, rtol=1e-3)
     assert hht.step.dt > 5 * rk.step.dt  # the point of it
@@ -42,9 +44,9 @@ def test_forced_response_matches_rk4():
     def samples(name, steps_per_period=40):
         step = timestep.choose_step(m, y0[:m.n_free], period=period, integrator=name,
                                     steps_per_period=steps_per_period)
-        step = replace(step, dt=period / 8 / np.ceil(period / 8 / step.dt - 1e-9))
-        r = dynamics.simulate(m, y0, 40 * period, step=step, integrator=name,
-                              every=int(round(period / 8 / step.dt)), record_from=30 * period)
+        step = replace(step, dt=timestep.step_onto(period / 8, step.dt))
+        r = dynamics.simulate(m, y0, 40 * period, Options(
+            method=name, step=step, every=period / 8, record_from=30 * period))
         return r.tip[:80, 0], step.dt
 
     ref, _ = samples("rk4")

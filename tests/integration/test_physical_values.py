@@ -13,7 +13,6 @@ All quantities dimensionless (eq. 4).
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import replace
 from functools import lru_cache
 from pathlib import Path
@@ -22,15 +21,16 @@ import cases
 import numpy as np
 import pytest
 import scipy.linalg as sla
-from scipy.optimize import brentq
-from scipy.special import ellipe, ellipeinc, ellipk, ellipkinc
-
+import tomllib
 from ancfpipe import analyses, dynamics, eigen, scenes, statics
 from ancfpipe.analyses import sweep_point
 from ancfpipe.geometry import paper_l_pipe, straight_pipe
 from ancfpipe.model import Model, Parameters
 from ancfpipe.scene import BifurcationAnalysis, Numerics, load_scene
+from ancfpipe.stepping import Options
 from ancfpipe.supports import Support
+from scipy.optimize import brentq
+from scipy.special import ellipe, ellipeinc, ellipk, ellipkinc
 
 REFS = tomllib.loads((Path(__file__).parent.parent / "data" / "benchmarks.toml").read_text())
 BENCH = {b["id"]: b for b in REFS["benchmark"]}
@@ -397,7 +397,7 @@ def test_straight_cantilever_at_rest_stays_at_rest_under_flow(integrator):
     y0 = np.r_[q, np.zeros(model.n_free)]
     rate = model.first_order()(0.0, y0)
     assert np.abs(rate).max() <= 1e-6  # measured 2e-8: round-off through the stiff axial modes
-    r = dynamics.simulate(model, y0, 1.0, integrator=integrator)
+    r = dynamics.simulate(model, y0, 1.0, Options(method=integrator))
     assert np.abs(r.y[:model.n_free] - q).max() <= 1e-12  # measured 2e-14
     assert np.abs(r.y[model.n_free:]).max() <= 1e-9  # measured 4e-11
     assert np.abs(r.tip - model.tip(model.q0)).max() <= 1e-12

@@ -12,6 +12,7 @@ from ancfpipe import dynamics, eigen, statics, timestep
 from ancfpipe.errors import ComputationError, InputError
 from ancfpipe.geometry import paper_l_pipe
 from ancfpipe.model import Model, Parameters
+from ancfpipe.stepping import Options
 from ancfpipe.supports import Support
 
 
@@ -92,7 +93,8 @@ def _flutter_run(u: float, t_end: float):
     m = cases.l_cantilever(0.5)
     q = statics.continuation(m, [u]).q[0][m.free]
     y0 = np.r_[dynamics.tip_perturbation(m, q, (0.0, 1e-3)), np.zeros(m.n_free)]
-    r = dynamics.simulate(m, y0, t_end, every=50)
+    step = timestep.choose_step(m, y0[:m.n_free])
+    r = dynamics.simulate(m, y0, t_end, Options(step=step, every=50 * step.dt))
     return m, q, r
 
 
@@ -137,7 +139,7 @@ def test_blow_up_is_reported():
     s = timestep.choose_step(m, q)
     bad = timestep.StepChoice(1.5 * s.dt_max, s.dt_max, s.rho, s.stiffness, "forced")
     with pytest.raises(ComputationError, match="blew up"):
-        dynamics.simulate(m, np.r_[q, np.zeros(m.n_free)], 5.0, step=bad)
+        dynamics.simulate(m, np.r_[q, np.zeros(m.n_free)], 5.0, Options(step=bad))
 
 
 def test_forced_step_divides_the_period():

@@ -10,12 +10,12 @@ import math
 
 import numpy as np
 import pytest
-
 from ancfpipe import accuracy as acc
 from ancfpipe import dynamics, statics
 from ancfpipe.eigen import stability
 from ancfpipe.geometry import Arc, Straight, build_pipe, paper_l_pipe, straight_pipe
 from ancfpipe.model import Model, Parameters
+from ancfpipe.stepping import Options
 from ancfpipe.supports import Support
 
 HONEST = 3.0  # estimate / true error must lie in [1/3, 3]
@@ -147,7 +147,7 @@ def test_step_doubling_is_honest_for_hht_on_the_forced_response():
     """HHT at 16 and 32 steps per forcing period against an RK4 reference (its error is
     below 1e-9 here): the tip extremes and the stroboscopic samples over t = 3..6."""
     m, y0, T = _forced()
-    ref = dynamics.simulate(m, y0, 6.0 + T, period=T)
+    ref = dynamics.simulate(m, y0, 6.0 + T, Options(period=T))
     window = (round(3.0 / T) * T, round(6.0 / T) * T)
     q_ref = acc.response_quantities(ref.t, ref.tip, ref.tip_rate, window, T)
     for k in (16, 32):

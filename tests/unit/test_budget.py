@@ -12,8 +12,7 @@ from types import MappingProxyType
 
 import numpy as np
 import pytest
-from ancfpipe import dynamics
-from ancfpipe import analyses, budget, eigen, record, scenes, statics, timestep
+from ancfpipe import analyses, budget, dynamics, eigen, record, scenes, statics, timestep
 from ancfpipe.errors import InputError
 from ancfpipe.scene import load_scene
 
@@ -172,7 +171,7 @@ def test_tolerance_runs_and_error_estimates_are_costed(tmp_path):
     estimates' second mesh is costed too."""
     import time
 
-    from ancfpipe import integrators
+    from ancfpipe.stepping import Options
 
     scene = load_scene(scenes.path("l_pipe"))
     scene = replace(scene, numerics=replace(scene.numerics, integrator="genalpha",
@@ -184,7 +183,8 @@ def test_tolerance_runs_and_error_estimates_are_costed(tmp_path):
     model.set(u=8.0)
     y0 = dynamics.start_state(model, q, (0.0, 1e-3))
     t0 = time.process_time()
-    integrators.integrate(model, y0, 50.0, tolerance=1e-3, record_from=30.0)
+    dynamics.simulate(model, y0, 50.0, Options(method="genalpha", tolerance=1e-3,
+                                               record_from=30.0, estimate=True))
     measured = time.process_time() - t0
     estimated = cost.seconds - 2 * budget.T_PLOT
     assert measured / 3 < estimated < 3 * measured, (estimated, measured)

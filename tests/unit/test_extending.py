@@ -46,6 +46,7 @@ import json, sys
 import numpy as np
 import ancfpipe
 from ancfpipe import _core, dynamics, eigen
+from ancfpipe.stepping import Options
 from ancfpipe.geometry import paper_l_pipe, straight_pipe
 from ancfpipe.model import Model, Parameters
 from ancfpipe.supports import Support
@@ -87,7 +88,7 @@ y0 = np.r_[m.q0[m.free] + 1e-4 * modes[:, 0], np.zeros(n)]
 out["w1"] = float(spec.w[0].real)
 lateral = int(np.argmax(abs(m.tip(m.full(y0[:n]) - m.q0))))  # the tip moves across the pipe
 for integrator in ("rk4", "hht"):
-    r = dynamics.simulate(m, y0, 4.0 * 2 * np.pi / spec.w[0].real, integrator=integrator)
+    r = dynamics.simulate(m, y0, 4.0 * 2 * np.pi / spec.w[0].real, Options(method=integrator))
     s = r.tip[:, lateral] - m.tip(m.q0)[lateral]
     up = np.flatnonzero((s[:-1] < 0) & (s[1:] >= 0))
     tc = r.t[up] - s[up] * (r.t[up + 1] - r.t[up]) / (s[up + 1] - s[up])
@@ -121,7 +122,7 @@ n = m.n_free
 mode = eigen.spectrum(m, m.q0[m.free], with_modes=True).modes.real[m.free][:, 0]
 y0 = np.r_[m.q0[m.free] + 1e-4 * mode / abs(mode).max(), np.zeros(n)]
 for integrator in ("rk4", "hht"):
-    r = dynamics.simulate(m, y0, 20.0, integrator=integrator)
+    r = dynamics.simulate(m, y0, 20.0, Options(method=integrator))
     d = r.tip - m.tip(m.q0)
     s = d[:, int(np.argmax(abs(d).max(axis=0)))]  # the tip moves across the pipe
     peaks = np.flatnonzero((s[1:-1] > s[:-2]) & (s[1:-1] >= s[2:])) + 1

@@ -1,17 +1,19 @@
 # SPDX-License-Identifier: MIT
-"""Fixed-step HHT without snapshots runs as _core.genalpha's HHT case with modified Newton
-(dynamics._hht_modified): the same records as FirstOrder.hht's full Newton, to the Newton
-tolerance."""
+"""Fixed-step HHT runs as _core.genalpha's HHT case with modified Newton (stepping.run): the
+same records as a full-Newton HHT (hht_reference, the algorithm of the former
+FirstOrder.hht), to the Newton tolerance."""
 
 import math
 from pathlib import Path
 
+import hht_reference
 import numpy as np
 import pytest
-from ancfpipe import _core, dynamics, record, steady, timestep
 from ancfpipe import analyses as an
+from ancfpipe import dynamics, integrators, record, steady, stepping, timestep
 from ancfpipe.defaults import HHT_ALPHA
 from ancfpipe.scene import load_scene
+from ancfpipe.stepping import Options, Status
 
 SCENES = Path(__file__).resolve().parents[2] / "runtime" / "scenes"
 
@@ -31,13 +33,13 @@ def forced():
 def test_records_are_full_newton_hht_records(forced, nsteps, rec, every):
     _, model, q, y0 = forced
     h = 2 * math.pi / 17.5 / 180  # 180 steps per forcing period
-    fo = model.first_order()
-    watch = np.array([0, 1, model.n_free], dtype=np.intp)
-    tw, W, _, y, done, ok, its = fo.hht(y0, 0.0, h, nsteps, watch, every, 0, rec,
-                                        record.BLOW_UP, HHT_ALPHA)
-    t2, W2, S2, y2, done2, ok2, its2 = dynamics._hht_modified(fo, y0, 0.0, h, nsteps, watch,
-                                                              every, rec, HHT_ALPHA)
-    assert ok and ok2 and done == done2 == nsteps and S2.shape[0] == 0
+    watch = (0, 1, model.n_free)
+    tw, W, y, its = hht_reference.hht(model, y0, 0.0, h, nsteps, HHT_ALPHA, watch=watch,
+                                      every=every, start=rec)
+    r = dynamics.simulate(model, y0, nsteps * h, Options(
+        method="hht", dt=h, record_from=rec * h, every=every * h, watch=watch))
+    t2, W2, y2 = r.t, r.watched, r.y
+    assert r.status is Status.OK and r.steps == nsteps and r.snaps.shape[0] == 0
     assert t2.shape == tw.shape and W2.shape == W.shape
     np.testing.assert_allclose(t2, tw, rtol=0, atol=1e-12)
     # Newton stops at an (estimated) error of 1e-10 in q per step, both; a rate then differs
@@ -47,21 +49,20 @@ def test_records_are_full_newton_hht_records(forced, nsteps, rec, every):
     n = model.n_free
     np.testing.assert_allclose(y2[:n], y[:n], rtol=0, atol=1e-8)
     np.testing.assert_allclose(y2[n:], y[n:], rtol=0, atol=1e-6)
-    assert its[0] <= its2[0] <= 1.5 * its[0]  # modified Newton: up to a third more iterations, each
+    assert its <= r.newton <= 1.5 * its  # modified Newton: up to a third more iterations, each
     # without a factorisation
 
 
 def test_stroboscopic_samples_unchanged(forced):
-    """A short stroboscopic run (2 transient periods, 10 samples) against FirstOrder.hht."""
+    """A short stroboscopic run (2 transient periods, 10 samples) against a full-Newton HHT."""
     scene, model, q, y0 = forced
     new, _ = steady.stroboscopic(scene.numerics, model, y0, q, 2.0, 10, 1, 0)
     step = timestep.step_for(scene.numerics, model, q, None, 2 * math.pi / 17.5)
     per = int(round(2 * math.pi / 17.5 / step.dt))
     skip = math.ceil(2.0 / (2 * math.pi / 17.5) - 1e-9) * per
     slots, _ = record.tip_slots(model)
-    tw, W, *_ = model.first_order().hht(y0, 0.0, step.dt, skip + 10 * per,
-                                        np.array([slots[0]], dtype=np.intp), per, 0, skip,
-                                        record.BLOW_UP, HHT_ALPHA)
+    tw, W, *_ = hht_reference.hht(model, y0, 0.0, step.dt, skip + 10 * per, HHT_ALPHA,
+                                  watch=(slots[0],), every=per, start=skip)
     old = W[:10, 0] - steady.tip_reference(model)[0]
     assert new.shape == old.shape == (10,)
     np.testing.assert_allclose(new, old, rtol=0, atol=1e-9)
@@ -72,23 +73,21 @@ def test_a_stalled_first_step_is_retried_from_constant_displacement():
     """The straight cantilever (Fig. 7a scene, u = 3.6) at omega = 50.25 from a 1e-3 tip
     perturbation: modified Newton's stopping test fails on the first step (the correction
     stalls at round-off near 1e-10 without contracting). genalpha retries the step with a
-    fresh matrix, then from q_1 = q_0, and runs; the records agree with FirstOrder.hht's to
-    the Newton tolerance (before the retries this case fell back on FirstOrder.hht, which
-    _hht_modified still does should every retry fail)."""
+    fresh matrix, then from q_1 = q_0, and runs; the records agree with a full-Newton HHT's
+    to the Newton tolerance (before the retries this case fell back on full Newton, which
+    stepping.run still does should every retry fail)."""
     scene = load_scene(SCENES / "fig7a_straight_u3p6.toml")
     model = scene.model()
     q = an.common.equilibrium(scene, model, 3.6, None)[model.free]
     model.set(u=3.6, omega=50.25)
     y0 = dynamics.start_state(model, q, (0.0, 1e-3))
     h = timestep.step_for(scene.numerics, model, q, None, 2 * math.pi / 50.25).dt
-    fo = model.first_order()
-    watch = np.array([0], dtype=np.intp)
-    a = -HHT_ALPHA
-    direct = _core.genalpha(fo, y0, 0.0, 200 * h, h, 0.0, a, 0.5 + a, 0.25 * (1 + a) ** 2,
-                            watch, 0.0, h, atol=0.0, modified=True, newton_tol=1e-10)
-    assert direct["status"] == 0 and direct["steps"] == 200 and direct["retries"] >= 1
-    got = dynamics._hht_modified(fo, y0, 0.0, h, 200, watch, 1, 0, HHT_ALPHA)
-    ref = fo.hht(y0, 0.0, h, 200, watch, 1, 0, 0, record.BLOW_UP, HHT_ALPHA)
-    assert got[5] and got[4] == 200
-    np.testing.assert_array_equal(got[1], direct["watched"][:200])
-    np.testing.assert_allclose(got[1], ref[1], rtol=0, atol=1e-8)
+    options = Options(method="hht", hht_alpha=HHT_ALPHA, dt=h, watch=(0,))
+    step = integrators.step_of(model, y0, options)
+    direct = stepping.run(model.first_order(), model, y0, 0.0, 200 * h, options, step)
+    assert direct.status is Status.OK and direct.steps == 200 and direct.retries >= 1
+    got = dynamics.simulate(model, y0, 200 * h, options)
+    ref = hht_reference.hht(model, y0, 0.0, h, 200, HHT_ALPHA, watch=(0,))
+    assert got.status is Status.OK and got.steps == 200
+    np.testing.assert_array_equal(got.watched, direct.watched)
+    np.testing.assert_allclose(got.watched, ref[1], rtol=0, atol=1e-8)

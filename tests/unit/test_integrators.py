@@ -1,16 +1,20 @@
 # SPDX-License-Identifier: MIT
-"""Generalized-alpha with error control (runtime/integrators.py, runtime/_integrate.pxi)."""
+"""Generalized-alpha with error control (runtime/integrators.py, runtime/stepping.py,
+runtime/_integrate.pxi), its HHT case against an independent HHT (hht_reference)."""
 
 from __future__ import annotations
 
 import math
 
+import hht_reference
 import numpy as np
 import pytest
-from ancfpipe import _core, dynamics, integrators, record, statics, timestep
-from ancfpipe.errors import InputError
+from ancfpipe import _core, dynamics, integrators, record, statics, stepping, timestep
+from ancfpipe.defaults import RECORD_SPACING
+from ancfpipe.errors import ComputationError, InputError
 from ancfpipe.geometry import paper_l_pipe
 from ancfpipe.model import Model, Parameters
+from ancfpipe.stepping import NEWTON, Options, Status
 from ancfpipe.supports import Support
 
 
@@ -32,24 +36,37 @@ def limit_cycle():
     return m, _start(m, 8.0)
 
 
-def test_hht_case_equals_first_order_hht(limit_cycle):
-    """alpha_m = 0, alpha_f = -alpha with full Newton is FirstOrder.hht step for step."""
+def _loop(fo, y0, options: Options, n: int, h: float, watch, **switches) -> dict:
+    """The compiled implicit loop itself: n fixed steps of h, y[watch] every step, with
+    stepping's arguments and some of its switches changed (extrapolate, consistent_force)."""
+    args = stepping.genalpha_arguments(options, 0.0, n * h, h, np.asarray(watch, np.intp), 0.0,
+                                       h, 0.0)
+    return _core.genalpha(fo, y0, **(args | switches))
+
+
+def test_hht_case_equals_a_reference_hht(limit_cycle):
+    """alpha_m = 0, alpha_f = -alpha with full Newton is HHT-alpha step for step: the
+    compiled loop with the reference's predictor and F_n (hht_reference, dense NumPy, F from
+    the residual kernel) to round-off."""
     m, y0 = limit_cycle
     fo = m.first_order()
     watch = np.array(record.tip_slots(m)[0], np.intp)
     h, n = 2e-3, 500
-    _t, W, _S, y, _d, ok, _its = fo.hht(y0, 0.0, h, n, watch, 1, 0, 0, 1e6, -0.05)
-    am, af, g, b = integrators.hht_parameters(-0.05)
-    r = _core.genalpha(fo, y0, 0.0, n * h, h, am, af, g, b, watch, 0.0, h, modified=False,
-                       extrapolate=False, consistent_force=False)  # hht's predictor and F_n
-    assert ok and r["status"] == 0 and r["steps"] == n
-    np.testing.assert_allclose(r["y"], y, rtol=0, atol=1e-13)  # round-off of 500 steps
+    _t, W, y, _its = hht_reference.hht(m, y0, 0.0, h, n, -0.05, watch=watch)
+    hht = Options(method="hht", hht_alpha=-0.05, newton="full")
+    r = _loop(fo, y0, hht, n, h, watch, extrapolate=False, consistent_force=False)
+    assert Status.of(r["status"]) is Status.OK and r["steps"] == n
+    k = m.n_free
+    np.testing.assert_allclose(r["y"][:k], y[:k], rtol=0, atol=1e-13)  # round-off of 500 steps
     np.testing.assert_allclose(r["watched"][:n], W, rtol=0, atol=1e-13)
+    # the rates: the round-off of the other arithmetic (dense LU, the residual kernel) in the
+    # stiff modes' accelerations, 6e-12 after 500 steps, as much with both Newtons to 1e-14
+    np.testing.assert_allclose(r["y"][k:], y[k:], rtol=0, atol=1e-11)
     # the defaults (extrapolated predictor, F_{n+1} from the step's equation) change only
     # where Newton stops (newton_tol 1e-10): 500 steps later the state agrees to 1e-9
-    d = _core.genalpha(fo, y0, 0.0, n * h, h, am, af, g, b, watch, 0.0, h, modified=False)
-    assert d["status"] == 0
-    np.testing.assert_allclose(d["y"], y, rtol=0, atol=1e-9)
+    d = dynamics.simulate(m, y0, n * h, Options(method="hht", dt=h, newton="full"))
+    assert d.status is Status.OK
+    np.testing.assert_allclose(d.y, y, rtol=0, atol=1e-9)
 
 
 def _first_mode(m: Model, amplitude: float):
@@ -64,9 +81,15 @@ def _first_mode(m: Model, amplitude: float):
     return math.sqrt(w2[0]), M, mode, np.r_[m.q0[f] + amplitude * mode, np.zeros(m.n_free)]
 
 
-def _modal(m: Model, r: dict, M, mode) -> np.ndarray:
+def _modal(m: Model, r: stepping.Run, M, mode) -> np.ndarray:
     """Modal amplitude of recorded positions (all free q watched)."""
-    return (r["watched"] - m.q0[m.free]) @ (M @ mode) / (mode @ M @ mode)
+    return (r.watched - m.q0[m.free]) @ (M @ mode) / (mode @ M @ mode)
+
+
+def _every_q(m: Model, rho_inf: float, h: float) -> Options:
+    """Generalized-alpha at the fixed step h, full Newton to 1e-14, every free q recorded."""
+    return Options(method="genalpha", rho_inf=rho_inf, dt=h, newton="full", newton_tol=1e-14,
+                   watch=tuple(range(m.n_free)))
 
 
 @pytest.mark.parametrize("rho_inf", [1.0, 0.8, 0.5, 0.0])
@@ -76,18 +99,14 @@ def test_second_order_on_linear_oscillator(rho_inf):
     next-order term at omega h = 0.2, 0.1)."""
     m = l_pipe()
     omega, M, mode, y0 = _first_mode(m, 1e-5)
-    am, af, g, b = integrators.genalpha_parameters(rho_inf)
-    n = m.n_free
     t_end = 2 * 2 * math.pi / omega
     errs = []
     for wh in (0.2, 0.1):
         h = wh / omega
-        steps = int(round(t_end / h))
-        r = _core.genalpha(m.first_order(), y0, 0.0, steps * h, h, am, af, g, b,
-                           np.arange(n, dtype=np.intp), 0.0, h, modified=False,
-                           newton_tol=1e-14)
-        assert r["status"] == 0
-        errs.append(np.abs(_modal(m, r, M, mode) - 1e-5 * np.cos(omega * r["t"])).max())
+        steps = timestep.steps_in(t_end, h)
+        r = dynamics.simulate(m, y0, steps * h, _every_q(m, rho_inf, h))
+        assert r.status is Status.OK
+        errs.append(np.abs(_modal(m, r, M, mode) - 1e-5 * np.cos(omega * r.t)).max())
     assert 3.6 < errs[0] / errs[1] < 4.4
 
 
@@ -109,12 +128,9 @@ def test_amplitude_decay_matches_spectral_radius(rho_inf, wh):
     m = l_pipe()
     omega, M, mode, y0 = _first_mode(m, 1e-5)
     h = wh / omega
-    n = m.n_free
-    am, af, g, b = integrators.genalpha_parameters(rho_inf)
     steps = 200
-    r = _core.genalpha(m.first_order(), y0, 0.0, steps * h, h, am, af, g, b,
-                       np.arange(n, dtype=np.intp), 0.0, h, modified=False, newton_tol=1e-14)
-    assert r["status"] == 0 and r["steps"] == steps
+    r = dynamics.simulate(m, y0, steps * h, _every_q(m, rho_inf, h))
+    assert r.status is Status.OK and r.steps == steps
     rho = integrators.spectral_radius(rho_inf, wh)
     stop = min(steps, 20 + int(math.log(1e-4) / math.log(rho)))  # to 1e-4 of it
     x = _modal(m, r, M, mode)[20:stop]
@@ -129,13 +145,12 @@ def test_strobe_times_exact(limit_cycle):
     period: every sample time is hit to round-off."""
     m, y0 = limit_cycle
     period = 2 * math.pi / 17.5
-    r = integrators.integrate(m, y0, 3.0, tolerance=1e-2, strobe_period=period,
-                              estimate=False)
+    r = dynamics.simulate(m, y0, 3.0, Options(method="genalpha", tolerance=1e-2, period=period))
     k = np.arange(r.strobe_t.size)
     assert r.strobe_t.size == int(3.0 / period) + 1
     np.testing.assert_allclose(r.strobe_t, k * period, rtol=0, atol=1e-12)
     assert r.steps > 0
-    fixed = integrators.integrate(m, y0, 3.0, dt=3e-3, strobe_period=period, estimate=False)
+    fixed = dynamics.simulate(m, y0, 3.0, Options(method="genalpha", dt=3e-3, period=period))
     np.testing.assert_allclose(fixed.strobe_t, k * period, rtol=0, atol=1e-12)
 
 
@@ -145,13 +160,14 @@ def test_bad_input_named(limit_cycle):
     with RK4."""
     m, y0 = limit_cycle
     with pytest.raises(InputError, match="numerics.rho_inf"):
-        integrators.genalpha_parameters(1.5)
+        stepping.genalpha_parameters(1.5)
     for kw, key in ((dict(rho_inf=0.95), "numerics.rho_inf"), (dict(rho_inf=0.0), "rho_inf"),
                     (dict(method="newmark"), "numerics.tolerance"),
-                    (dict(method="hht", alpha=0.0), "numerics.hht_alpha"),
+                    (dict(method="hht", hht_alpha=0.0), "numerics.hht_alpha"),
                     (dict(method="rk4"), "numerics.tolerance")):
         with pytest.raises(InputError, match=key):
-            integrators.integrate(m, y0, 1.0, tolerance=1e-3, **kw)
+            dynamics.simulate(m, y0, 1.0, Options(**(dict(method="genalpha", tolerance=1e-3)
+                                                     | kw)))
 
 
 @pytest.mark.slow
@@ -160,9 +176,10 @@ def test_tolerance_met_on_limit_cycle(limit_cycle):
     errors <= 1e-3 in tip-X range and frequency against RK4 at dt = 2e-4 (its error is
     below 1e-6), and the estimate is within a factor 3 of the true error."""
     m, y0 = limit_cycle
-    ref = integrators.integrate(m, y0, 50.0, method="rk4", dt=2e-4, record_from=30.0,
-                                estimate=False)
-    r = integrators.integrate(m, y0, 50.0, tolerance=1e-3, record_from=30.0)
+    ref = dynamics.simulate(m, y0, 50.0, Options(dt=2e-4, record_from=30.0,
+                                                 every=RECORD_SPACING))
+    r = dynamics.simulate(m, y0, 50.0, Options(method="genalpha", tolerance=1e-3,
+                                               record_from=30.0, estimate=True))
     for key in ("tip_x_range", "frequency"):
         true = abs(r.quantities[key] / ref.quantities[key] - 1.0)
         assert true <= 1e-3, key
@@ -178,9 +195,10 @@ def test_tolerance_met_on_forced_case():
     m.set(u=5.0)
     y0 = _start(m, 5.0)
     period = 2 * math.pi / 17.5
-    kw = dict(record_from=30.0, strobe_period=period)
-    ref = integrators.integrate(m, y0, 40.0, method="rk4", dt=2e-4, estimate=False, **kw)
-    r = integrators.integrate(m, y0, 40.0, tolerance=1e-3, **kw)
+    kw = dict(record_from=30.0, period=period)
+    ref = dynamics.simulate(m, y0, 40.0, Options(dt=2e-4, every=RECORD_SPACING, **kw))
+    r = dynamics.simulate(m, y0, 40.0, Options(method="genalpha", tolerance=1e-3,
+                                               estimate=True, **kw))
     scale = ref.quantities["tip_x_range"]
     true = {"tip_x_range": abs(r.quantities["tip_x_range"] / scale - 1.0),
             "strobe": np.abs(r.strobe_tip - ref.strobe_tip).max() / scale}
@@ -198,11 +216,11 @@ def test_two_runs_on_two_threads_equal_the_sequential_ones(limit_cycle, monkeypa
     below (t_end = 1: the range is still about 1e-3) that run is cancelled and B is run
     again, tighter, after A, as sequentially. The work counts leave the cancelled run out."""
     m, y0 = limit_cycle
-    kw = dict(tolerance=1e-3, record_from=0.0)
+    options = Options(method="genalpha", tolerance=1e-3, record_from=0.0, estimate=True)
     monkeypatch.setattr(integrators, "_parallel", lambda: True)
-    both = integrators.integrate(m, y0, t_end, **kw)
+    both = dynamics.simulate(m, y0, t_end, options)
     monkeypatch.setattr(integrators, "_parallel", lambda: False)
-    alone = integrators.integrate(m, y0, t_end, **kw)
+    alone = dynamics.simulate(m, y0, t_end, options)
     assert (both.quantities["tip_x_range"] >= 1 / 8) == kept
     np.testing.assert_array_equal(both.tip, alone.tip)
     np.testing.assert_array_equal(both.y, alone.y)
@@ -211,14 +229,25 @@ def test_two_runs_on_two_threads_equal_the_sequential_ones(limit_cycle, monkeypa
 
 
 def test_a_stopped_run_ends_within_a_step(limit_cycle):
-    """FirstOrder.stop (set by another thread) ends genalpha at once with status 5."""
+    """FirstOrder.stop (set by another thread) ends genalpha at once: Status.STOPPED, which
+    stepping.check reports like every other status."""
     m, y0 = limit_cycle
     fo = m.first_order()
     fo.stop = True
-    am, af, g, b = integrators.coefficients("genalpha", 0.9)
-    watch = np.array(record.tip_slots(m)[0], np.intp)
-    r = _core.genalpha(fo, y0, 0.0, 1.0, 1e-3, am, af, g, b, watch, 0.0, 0.01, atol=1e-4)
-    assert r["status"] == 5 and r["steps"] == 0
+    options = Options(method="genalpha", rho_inf=0.9, every=0.01)
+    step = integrators.step_of(m, y0, Options(dt=1e-3))
+    r = stepping.run(fo, m, y0, 0.0, 1.0, options, step, atol=1e-4)
+    assert r.status is Status.STOPPED and r.steps == 0
+    with pytest.raises(ComputationError, match="stopped"):
+        stepping.check(r)
+
+
+def test_every_status_is_decoded_and_named():
+    """The loops' status names are exactly stepping.Status's, each with its message."""
+    assert [Status.of(code).code for code in range(len(_core.STATUS_NAMES))] == list(
+        _core.STATUS_NAMES)
+    assert {s.code for s in Status} == set(_core.STATUS_NAMES)
+    assert all(s.message and s.fix for s in Status if s is not Status.OK)
 
 
 def test_fixed_steps_start_from_a_n_and_96_elements_step():
@@ -231,19 +260,21 @@ def test_fixed_steps_start_from_a_n_and_96_elements_step():
     y0 = _start(m, 8.0)
     fo = m.first_order()
     step = timestep.choose_step(m, y0[:m.n_free], integrator="genalpha")
-    coef = integrators.coefficients("genalpha", 0.9)
+    options = Options(method="genalpha", rho_inf=0.9)
     watch = np.array(record.tip_slots(m)[0], np.intp)
-    runs = [_core.genalpha(fo, y0, 0.0, 200 * step.dt, step.dt, *coef, watch, 0.0, step.dt,
-                           extrapolate=flag) for flag in (True, False)]
-    assert [r["status"] for r in runs] == [0, 0] and runs[0]["steps"] == 200
+    runs = [_loop(fo, y0, options, 200, step.dt, watch, extrapolate=flag)
+            for flag in (True, False)]
+    assert [Status.of(r["status"]) for r in runs] == [Status.OK] * 2
+    assert runs[0]["steps"] == 200
     np.testing.assert_array_equal(runs[0]["y"], runs[1]["y"])
 
 
 def test_newton_retries_from_constant_displacement_after_a_release():
     """Released from the tip perturbation (a point load's static shape), a_0 is dominated by
     the stiff modes (|a_0| ~ 1e5 at 144 elements): Newton from a_1 = a_0 moved q into the
-    nonlinear range and diverged at the first step. Both HHT loops now retry that step from
-    q_1 = q_0 and run; they agree with each other."""
+    nonlinear range and diverged at the first step. The loop now retries that step from
+    q_1 = q_0 and runs, with full and with modified Newton; it agrees with the reference HHT,
+    which retries so too."""
     m = Model(paper_l_pipe(48), (Support(0, "clamped"),), Parameters(beta=0.5, Pi0=1e4),
               flow=True)
     m.set(u=8.0)
@@ -252,10 +283,8 @@ def test_newton_retries_from_constant_displacement_after_a_release():
     step = timestep.choose_step(m, y0[:m.n_free], integrator="hht")
     watch = np.array(record.tip_slots(m)[0], np.intp)
     n = 20
-    _t, W, _S, y, done, ok, _its = m.first_order().hht(y0, 0.0, step.dt, n, watch, 1, 0, 0,
-                                                        1e6, -0.05)
-    assert ok and done == n
-    r = _core.genalpha(m.first_order(), y0, 0.0, n * step.dt, step.dt,
-                       *integrators.hht_parameters(-0.05), watch, 0.0, step.dt, modified=False)
-    assert r["status"] == 0 and r["steps"] == n
-    np.testing.assert_allclose(r["y"], y, rtol=0, atol=1e-8)
+    _t, _W, y, _its = hht_reference.hht(m, y0, 0.0, step.dt, n, -0.05, watch=watch)
+    runs = {newton: dynamics.simulate(m, y0, n * step.dt, Options(
+        method="hht", hht_alpha=-0.05, step=step, newton=newton)) for newton in NEWTON}
+    assert all(r.status is Status.OK and r.steps == n for r in runs.values())
+    np.testing.assert_allclose(runs["full"].y, y, rtol=0, atol=1e-8)

@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 from element_cases import CASES, P, rotate, states
 
-from ancfpipe import _core
+from ancfpipe import _core, stepping
+from ancfpipe.integrators import step_of
+from ancfpipe.stepping import Options
 
 VARIANTS = _core.variant_names()
 EPS = np.finfo(float).eps
@@ -286,13 +288,13 @@ def test_kernel_path_equals_band_path(integrator):
     if integrator == "rhs":
         a, b = banded(0.4, y), kernels(0.4, y)
     else:
-        w = np.arange(4, dtype=np.intp)
-        args = (y, 0.0, 1e-4 if integrator == "rk4" else 2e-3, 200, w, 10, 0, 0, 1e6)
-        if integrator == "hht":
-            args = args + (-0.05,)
-        ra, rb = getattr(banded, integrator)(*args), getattr(kernels, integrator)(*args)
-        assert ra[4] == rb[4] == 200 and ra[5] and rb[5]
-        a, b = ra[1], rb[1]
+        dt = 1e-4 if integrator == "rk4" else 2e-3
+        options = Options(method=integrator, hht_alpha=-0.05, dt=dt, every=10 * dt,
+                          watch=(0, 1, 2, 3), newton="full")
+        step = step_of(m, y, options)
+        ra, rb = (stepping.run(fo, m, y, 0.0, 200 * dt, options, step) for fo in (banded, kernels))
+        assert ra.steps == rb.steps == 200 and ra.status is rb.status is stepping.Status.OK
+        a, b = ra.watched, rb.watched
     assert np.abs(a - b).max() <= 1e-10 * np.abs(a).max()
 
 

@@ -5,11 +5,12 @@ one table of numerical defaults."""
 from __future__ import annotations
 
 import pytest
-from ancfpipe import analyses, defaults, dynamics, eigen, statics, timestep
+from ancfpipe import analyses, defaults, eigen, statics, timestep
 from ancfpipe.errors import ComputationError, InputError, param
 from ancfpipe.geometry import paper_l_pipe
 from ancfpipe.model import Model, Parameters
 from ancfpipe.scene import Numerics, parse_scene
+from ancfpipe.stepping import Options
 from ancfpipe.supports import Support
 
 
@@ -25,7 +26,10 @@ def test_defaults_table_is_what_every_caller_uses():
         0.25, 1e-10, 5, -0.05, 40)
     assert statics.continuation.__defaults__[0] == defaults.U_STEP
     assert eigen.stability.__defaults__[1] == defaults.U_STEP
-    assert defaults.HHT_ALPHA in dynamics.simulate.__defaults__
+    options = Options.__dataclass_fields__  # what dynamics.simulate runs with by default
+    assert options["hht_alpha"].default == defaults.HHT_ALPHA
+    assert (options["rho_inf"].default, options["method"].default) == (defaults.RHO_INF,
+                                                                        defaults.INTEGRATOR)
     assert Model.__dataclass_fields__["gauss_points"].default == defaults.GAUSS_POINTS
 
 

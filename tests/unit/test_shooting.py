@@ -16,6 +16,7 @@ from ancfpipe.geometry import paper_l_pipe
 from ancfpipe.model import Model, Parameters
 from ancfpipe.shooting import floquet, orbit_tip, period_map, shoot
 from ancfpipe.statics import continuation
+from ancfpipe.stepping import Options
 from ancfpipe.supports import Support
 from ancfpipe.timestep import choose_step
 
@@ -51,7 +52,7 @@ def test_u8_limit_cycle_by_shooting_agrees_with_the_long_run():
     m = _l_pipe(8.0)
     q = continuation(m, [8.0]).q[0][m.free]
     y0 = np.r_[tip_perturbation(m, q, (0.0, 0.001)), np.zeros(m.n_free)]
-    run = simulate(m, y0, 60.0, record_from=40.0)
+    run = simulate(m, y0, 60.0, Options(record_from=40.0))
     x = run.tip[:, 0] - TIP_X0
     xm = x - 0.5 * (x.min() + x.max())
     i = np.flatnonzero((xm[:-1] < 0) & (xm[1:] >= 0))

@@ -6,9 +6,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from ancfpipe import _core
+from ancfpipe import _core, dynamics
 from ancfpipe.geometry import paper_l_pipe
 from ancfpipe.model import Model, Parameters
+from ancfpipe.stepping import Options
 from ancfpipe.supports import Support
 
 
@@ -46,15 +47,15 @@ def test_jacobian_is_df_dy(forced):
 
 def test_monodromy_is_the_derivative_of_the_rk4_map(forced):
     """Phi over 200 RK4 steps equals central differences of FirstOrder.rk4's map (columns
-    of q and of qd), to 1e-6 of max |Phi| (the differences' own error), and the state equals
-    rk4's bit for bit."""
+    of q and of qd; dynamics.simulate's RK4 run), to 1e-6 of max |Phi| (the differences' own
+    error), and the state equals rk4's bit for bit."""
     m, f, y = forced
-    dt, steps, watch = 2e-4, 200, np.zeros(1, np.intp)
+    dt, steps = 2e-4, 200
 
     def period_map(z):
-        return f.rk4(z, 0.1, dt, steps, watch, 0, 0, 0, 1e6)[3]
+        return dynamics.simulate(m, z, 0.1 + steps * dt, Options(dt=dt, every=0.0), t0=0.1).y
 
-    yT, Phi, done, ok = _core.Variational(f).monodromy(y, 0.1, dt, steps)
+    yT, Phi, done, ok = _core.Variational(f).monodromy(y, t0=0.1, dt=dt, nsteps=steps)
     assert ok and done == steps
     assert np.array_equal(yT, period_map(y))
     cols = [0, 7, m.n_free - 1, m.n_free, m.n_free + 20, 2 * m.n_free - 1]
@@ -82,7 +83,7 @@ def test_benettin_logs_at_an_equilibrium_are_the_rk4_growth_factors():
     A = np.block([[np.zeros((n, n)), np.eye(n)],
                   [-np.linalg.solve(M, K), -np.linalg.solve(M, C)]])
     assert np.abs(J - A).max() <= 1e-9 * np.abs(A).max()
-    logs, yT, V, done, ok = v.benettin(y, np.eye(2 * n), 0.0, dt, steps, 1)
+    logs, yT, V, done, ok = v.benettin(y, np.eye(2 * n), t0=0.0, dt=dt, nsteps=steps, every=1)
     assert ok and done == steps and logs.shape == (steps, 2 * n)
     expected = np.log(rk4_amplification(dt * np.linalg.eigvals(J))).sum()
     assert np.allclose(logs.sum(axis=1), expected, rtol=1e-9, atol=1e-9)
@@ -94,6 +95,6 @@ def test_bad_shapes_are_refused(forced):
     m, f, y = forced
     v = _core.Variational(f)
     with pytest.raises(ValueError, match="values"):
-        v.monodromy(y[:-1], 0.0, 1e-4, 1)
+        v.monodromy(y[:-1], t0=0.0, dt=1e-4, nsteps=1)
     with pytest.raises(ValueError, match="every"):
-        v.benettin(y, np.eye(y.size)[:1].copy(), 0.0, 1e-4, 10, 0)
+        v.benettin(y, np.eye(y.size)[:1].copy(), t0=0.0, dt=1e-4, nsteps=10, every=0)
