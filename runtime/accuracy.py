@@ -455,7 +455,7 @@ def _after(times: np.ndarray, horizon: float, shape: tuple) -> np.ndarray:
 
 
 def relative_errors(error: dict[str, np.ndarray], value: dict[str, np.ndarray]) -> dict:
-    """Relative errors in the keys of integrators.integrate's estimate, from absolute errors
+    """Relative errors in the keys of integrators.run's estimate, from absolute errors
     of response_quantities: ``tip_x_range`` and ``strobe`` relative to the tip-X range
     (at least RANGE_FLOOR), ``frequency`` to dominant_omega, ``max`` the largest."""
 
