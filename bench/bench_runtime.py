@@ -108,8 +108,9 @@ def main() -> int:
     t_rk4 = (time.process_time() - t0) / steps * 1e6
     steps_h = 4000
     t0 = time.process_time()
-    res = dynamics.simulate(model, y, steps_h * hh.dt, Options(method="hht", step=hh,
-                                                               every=100 * hh.dt))
+    # full Newton (a factorisation per iteration), as docs/speed.md's row was measured
+    res = dynamics.simulate(model, y, steps_h * hh.dt, Options(
+        method="hht", step=hh, every=100 * hh.dt, newton="full"))
     t_hht = (time.process_time() - t0) / steps_h * 1e6
     its = res.newton / steps_h
 
