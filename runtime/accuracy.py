@@ -27,13 +27,14 @@ from .dynamics import simulate
 from .eigen import spectrum, stability, track
 from .errors import ComputationError
 from .geometry import build_pipe
-from .integrators import RANGE_FLOOR, amplification, coefficients
+from .integrators import RANGE_FLOOR, amplification
 from .jsonable import plain
 from .model import Model
 from .spectra import dominant_frequency
 from .statics import continuation, solve_tangent
+from .stepping import Options, coefficients
 from .supports import Support
-from .timestep import choose_step
+from .timestep import choose_step, steps_covering
 
 #: Convergence order of the spatial error in the element size used by the estimators. Measured
 #: on the paper's L-pipe (docs/accuracy.md, spatial convergence): about 4 from 3 to 24
@@ -404,9 +405,10 @@ def response_estimate(model: Model, y0: np.ndarray, t_end: float,
     step = choose_step(model, np.asarray(y0)[:n], dt, period=period, integrator=integrator)
     h = step.dt
     p = INTEGRATOR_ORDER[integrator]
-    window = (math.ceil(record_from / h - 1e-9) * h, math.floor(t_end / h + 1e-9) * h)
-    runs = [simulate(model, y0, window[1] + h, step=replace(step, dt=h / k), record_from=0.0,
-                     integrator=integrator, hht_alpha=hht_alpha) for k in (1, 2)]
+    window = (steps_covering(record_from, h) * h, math.floor(t_end / h + 1e-9) * h)
+    runs = [simulate(model, y0, window[1] + h, Options(
+        method=integrator, step=replace(step, dt=h / k), record_from=0.0, hht_alpha=hht_alpha))
+        for k in (1, 2)]
     coarse, fine = runs
     m = coarse.t.size
     horizon = predictability_horizon(coarse.t, coarse.tip, fine.tip[::2][:m])
@@ -456,7 +458,7 @@ def _after(times: np.ndarray, horizon: float, shape: tuple) -> np.ndarray:
 
 
 def relative_errors(error: dict[str, np.ndarray], value: dict[str, np.ndarray]) -> dict:
-    """Relative errors in the keys of integrators.integrate's estimate, from absolute errors
+    """Relative errors in the keys of integrators.run's estimate, from absolute errors
     of response_quantities: ``tip_x_range`` and ``strobe`` relative to the tip-X range
     (at least RANGE_FLOOR), ``frequency`` to dominant_omega, ``max`` the largest."""
 
@@ -520,9 +522,9 @@ def coarse_step_estimate(model: Model, y0: np.ndarray, t_end: float, step, t: np
     dropped = ""
     for f in factors:
         try:
-            r = simulate(model, y0, t_end, step=replace(step, dt=f * h),
-                         record_from=start * h, every=spacing // f, integrator=integrator,
-                         hht_alpha=hht_alpha)
+            r = simulate(model, y0, t_end, Options(
+                method=integrator, step=replace(step, dt=f * h), record_from=start * h,
+                every=spacing // f * f * h, hht_alpha=hht_alpha))
         except ComputationError:
             if f == factors[0]:
                 raise
@@ -575,7 +577,7 @@ def linearised_error(integrator: str, omega: float, h: float,
     the undamped oscillator x'' + omega^2 x = 0 at step h: |w_num - omega| / omega and
     -ln|lambda| / (w_num h), lambda the principal eigenvalue of the amplification (RK4:
     R(i omega h), R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24; HHT: the Hilber-Hughes-Taylor
-    matrix of integrators.coefficients). Small for omega h << 1: RK4 (omega h)^4 / 120 and
+    matrix of stepping.coefficients). Small for omega h << 1: RK4 (omega h)^4 / 120 and
     (omega h)^5 / 144, HHT about (omega h)^2 / 12 and -alpha omega h / 2."""
 
     wh = float(omega) * h

@@ -101,11 +101,6 @@ FORCED_TRANSIENT = 0.0
 
 #: RK4 step as a fraction of its stability limit when no dt is given.
 RK4_SAFETY = 0.8
-#: Newton's test in the implicit time steps: max |delta q| <= STEP_NEWTON_TOL (absolute, in q;
-#: the compiled HHT loop and integrators.integrate at a fixed step).
-STEP_NEWTON_TOL = 1e-10
-#: Time between two recorded tip samples of integrators.integrate when not given.
-RECORD_SPACING = 0.01
 
 
 @dataclass(frozen=True)
@@ -364,3 +359,26 @@ def option(table: str, key: str, when: str = "") -> Option:
 def keys(table: str) -> tuple[str, ...]:
     """The keys of ``table``, in the table's order, each once."""
     return tuple(dict.fromkeys(o.key for o in OPTIONS if o.table == table))
+
+
+# -- time stepping: stepping.Options and the compiled loops take these (stepping.py) ---------
+#: Newton tolerance of the fixed-step implicit runs: max |delta q| <= this (dimensionless
+#: lengths), or the remaining error estimated below it (modified Newton).
+STEP_NEWTON_TOL = 1e-10
+#: Under step control the Newton tolerance is this times the local tolerance atol (the
+#: iteration error then 1 % of the local error allowed per step).
+STEP_NEWTON_TOL_LOCAL = 1e-2
+#: Newton iterations per attempt of an implicit step.
+STEP_MAX_ITER = 12
+#: Record spacing (time) under step control when none is given (a fixed step records every
+#: step).
+RECORD_SPACING = 0.01
+#: Modified Newton: the iteration matrix is rebuilt when an iteration contracts by less
+#: than this, or when the step differs from the factorised one by more than REFACTOR_RATIO.
+NEWTON_SLOW_RATE = 0.2
+REFACTOR_RATIO = 0.1
+#: Step control: the smallest step, the most steps (accepted and rejected), and the band of
+#: step factors within which the step (and with it the factorisation) is kept.
+H_MIN = 1e-12
+MAX_STEPS = 50_000_000
+KEEP_STEP = (1.0, 1.2)
