@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 import ancfpipe
-from ancfpipe import dynamics, integrators, statics
+from ancfpipe import dynamics, statics, stepping
 
 L_PIPE = Path(__file__).resolve().parents[2] / "runtime" / "scenes" / "l_pipe.toml"
 TOLERANCE = 1e-3
@@ -72,12 +72,12 @@ def test_reported_error_is_within_a_factor_3_of_the_true_error(tmp_path):
     y0 = dynamics.start_state(model, q[model.free], (0.0, 0.001))
     model.set(u=8.0)
     k = math.ceil(rec / RK4_DT - 1e-9)  # RK4 steps per record interval
-    ref = integrators.integrate(model, y0, float(t[-1]) + rec, method="rk4", dt=rec / k,
-                                record_from=float(t[0]), every=rec, estimate=False)
+    ref = dynamics.simulate(model, y0, float(t[-1]) + rec, stepping.Options(
+        method="rk4", dt=rec / k, record_from=float(t[0]), every=rec))
     keep = ref.t <= t[-1] + 1e-9
     assert np.allclose(ref.t[keep], t, rtol=0, atol=1e-9)
-    true_q = integrators.quantities(ref.t[keep], ref.tip[keep], np.zeros((0, 2)))
-    ours = integrators.quantities(t, tip, np.zeros((0, 2)))
+    true_q = stepping.quantities(ref.t[keep], ref.tip[keep], np.zeros((0, 2)))
+    ours = stepping.quantities(t, tip, np.zeros((0, 2)))
     for key in ("tip_x_range", "frequency"):
         true = abs(ours[key] / true_q[key] - 1.0)
         said = err[key]

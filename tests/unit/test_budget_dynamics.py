@@ -78,6 +78,8 @@ def test_an_exponent_costs_what_it_does():
     model = sc.model()
     q = statics.equilibrium(model, u=5.0)[model.free]
     y0 = dynamics.start_state(model, q, (0.0, 1e-3))
+    import scipy.stats  # noqa: F401 (lyapunov.from_logs imports it at its first call: 1 s, not costed)
+
     with model.at(u=5.0):
         step = timestep.choose_step(model, q)
         t0 = time.process_time()

@@ -172,7 +172,7 @@ def test_limit_cycle_secant_predictor_and_a_point_against_shooting():
     amplitude within 1e-5 relative (measured 7.7e-7: the two sample the orbit at different
     steps, 1303 and 1296 per period), and the largest nontrivial Floquet multiplier's modulus
     (0.868: stable) within 1e-8 (measured 2e-11). About 15 s."""
-    from ancfpipe import dynamics, eigen, shooting, statics
+    from ancfpipe import dynamics, eigen, shooting, statics, stepping
     from ancfpipe.geometry import paper_l_pipe
     from ancfpipe.model import Model, Parameters
     from ancfpipe.supports import Support
@@ -200,7 +200,7 @@ def test_limit_cycle_secant_predictor_and_a_point_against_shooting():
     q = statics.equilibrium(m, u=p.u)
     m.set(u=p.u)
     r = dynamics.simulate(m, dynamics.start_state(m, q[m.free], (0.0, 0.03)), 30.0,
-                          record_from=29.0)
+                          stepping.Options(record_from=29.0))
     orbit = shooting.shoot(m, r.y, period=p.period * 1.01)
     _t, tip = shooting.orbit_tip(m, orbit)
     amplitude = 0.5 * float(np.ptp(tip[:, 0]))

@@ -20,7 +20,8 @@ import numpy as np
 import pytest
 
 import ancfpipe
-from ancfpipe import dynamics, integrators, statics
+from ancfpipe import defaults as D
+from ancfpipe import dynamics, statics, stepping
 
 L_PIPE = Path(__file__).resolve().parents[2] / "runtime" / "scenes" / "l_pipe.toml"
 U = 8.0
@@ -32,29 +33,30 @@ TOLERANCE = 1e-3
 @pytest.fixture(scope="module")
 def release():
     """The paper's L-pipe at u = 8 released from the tip displaced by (0, 0.05), and the RK4
-    reference (dt = 1e-4) on the record grid of integrators.integrate (every 0.01 from 0,
-    t_end included: RK4's record stops one sample short, so it runs 0.01 further)."""
+    reference (dt = 1e-4) on the record grid of the adaptive run (every 0.01 on [0, t_end))."""
     model = ancfpipe.load(L_PIPE).model()
     q = statics.equilibrium(model, u=U)
     y0 = dynamics.start_state(model, q[model.free], RELEASE)
     model.set(u=U)
     refs = []
     for dt in (1e-4, 2e-4):
-        r = integrators.integrate(model, y0, T_END + 0.01, method="rk4", dt=dt, estimate=False)
-        keep = r.t <= T_END + 1e-9
+        r = dynamics.simulate(model, y0, T_END + 0.01,
+                              stepping.Options(method="rk4", dt=dt, every=D.RECORD_SPACING))
+        keep = r.t < T_END - 1e-9  # the records of [0, t_end), as the adaptive run's
         refs.append((r.t[keep], r.tip[keep]))
     (t, tip), (_t2, tip2) = refs
     # the reference's own error (RK4, order 4: |ref(1e-4) - ref(2e-4)| / 15) at every
     # recorded time: measured 2.0e-7 of the range, against true errors of 3e-5 and more below
     ref_error = np.abs(tip - tip2).max() / 15 / np.ptp(tip[:, 0])
     assert ref_error <= 1e-6
-    return model, y0, t, tip, integrators.quantities(t, tip, np.zeros((0, 2)))
+    return model, y0, t, tip, stepping.quantities(t, tip, np.zeros((0, 2)))
 
 
 @pytest.fixture(scope="module", params=[0.05, 0.2], ids=["first_step_0.05", "first_step_0.2"])
 def adaptive(release, request):
     model, y0, t, tip, ref = release
-    r = integrators.integrate(model, y0, T_END, tolerance=TOLERANCE, dt=request.param)
+    r = dynamics.simulate(model, y0, T_END, stepping.Options(
+        method="genalpha", tolerance=TOLERANCE, dt=request.param, estimate=True))
     assert r.t.shape == t.shape and np.allclose(r.t, t, rtol=0, atol=1e-9)
     return request.param, r
 
