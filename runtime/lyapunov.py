@@ -55,6 +55,7 @@ class Exponents:
 
     @property
     def largest(self) -> float:
+        """The largest exponent (per unit dimensionless time)."""
         return float(self.value[0])
 
     def sign(self, i: int = 0) -> int:
@@ -77,9 +78,11 @@ def from_logs(logs: np.ndarray, interval: float, align: float = 0.0, batches: in
 
     Args:
         logs: (n, k) ln R_rr of successive re-orthonormalisations, ``interval`` apart in time.
+        interval: the time between two re-orthonormalisations.
         align: time dropped at the start (the tangent vectors turning onto the leading
             directions).
         batches: number of batch means (>= 2); the averaged part is cut into this many.
+        confidence: the level of the interval (Student t over the batch means).
     """
     logs = np.atleast_2d(np.asarray(logs, float))
     skip = steps_covering(align, interval)

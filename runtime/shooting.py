@@ -63,10 +63,12 @@ class PeriodicOrbit:
 
     @property
     def dt(self) -> float:
+        """The RK4 step of the period map (period / steps)."""
         return self.period / self.steps
 
     @property
     def stable(self) -> bool:
+        """True if every non-trivial Floquet multiplier is inside the unit circle."""
         return bool(self.floquet["stable"])
 
 

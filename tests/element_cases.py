@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import numpy as np
-
 from ancfpipe import _core
 from ancfpipe.model import TERM_PARAMETERS
 

@@ -113,7 +113,6 @@ def test_manifest_lists_the_files_with_their_hashes():
 def test_manifest_hash_is_that_of_the_current_derive_sources():
     pytest.importorskip("sympy")
     import sympy
-
     from ancfpipe.derive import manifest as mf
 
     man = manifest()

@@ -21,9 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from element_cases import CASES, SLOT, P, arc_ref, states, straight_ref
-
 from ancfpipe import _core
+from element_cases import CASES, SLOT, P, arc_ref, states, straight_ref
 
 U, BETA = P[SLOT["u"]], P[SLOT["beta"]]
 E = P[[SLOT["ex"], SLOT["ey"]]]  # unit excitation direction

@@ -23,10 +23,17 @@ import functools
 
 import numpy as np
 import pytest
-from element_cases import (CASES, P_ALL_TERMS, RESIDUAL_JACOBIANS, SLOT, P, masked, parameters,
-                           states)
-
 from ancfpipe import _core
+from element_cases import (
+    CASES,
+    P_ALL_TERMS,
+    RESIDUAL_JACOBIANS,
+    SLOT,
+    P,
+    masked,
+    parameters,
+    states,
+)
 
 sp = pytest.importorskip("sympy")
 

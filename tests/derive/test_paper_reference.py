@@ -28,9 +28,8 @@ import functools
 
 import numpy as np
 import pytest
-from element_cases import CASES, RESIDUAL_JACOBIANS, SLOT, P, masked, parameters, states
-
 from ancfpipe import _core
+from element_cases import CASES, RESIDUAL_JACOBIANS, SLOT, P, masked, parameters, states
 
 sp = pytest.importorskip("sympy")
 

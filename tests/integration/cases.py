@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import numpy as np
-
 from ancfpipe import units
 from ancfpipe.geometry import l_pipe, paper_l_pipe, straight_pipe
 from ancfpipe.model import Model, Parameters

@@ -3,14 +3,13 @@
 
 from __future__ import annotations
 
-import tomllib
 from functools import lru_cache
 from pathlib import Path
 
 import cases
 import numpy as np
 import pytest
-
+import tomllib
 from ancfpipe import eigen, statics, units
 
 REFS = tomllib.loads((Path(__file__).parent.parent / "data" / "benchmarks.toml").read_text())

@@ -6,10 +6,8 @@ resume."""
 
 from __future__ import annotations
 
-import numpy as np
-import pytest
-
 import ancfpipe
+import numpy as np
 from ancfpipe.analyses.bifurcation import _sweep_settings
 from cases import l_geometry
 

@@ -5,10 +5,9 @@ from __future__ import annotations
 
 import math
 
+import ancfpipe
 import numpy as np
 import pytest
-
-import ancfpipe
 from ancfpipe import eigen
 from ancfpipe.errors import InputError
 from ancfpipe.scene import parse_scene

@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
 from ancfpipe import eigen
 from ancfpipe.geometry import Arc, build_pipe
 from ancfpipe.model import Model, Parameters

@@ -23,9 +23,9 @@ import numpy as np
 import pytest
 from ancfpipe import analyses as an
 from ancfpipe import statics, timestep
+from ancfpipe.analyses.presentation import NOT_ESTIMATED
 from ancfpipe.eigen import stability
 from ancfpipe.errors import InputError
-from ancfpipe.analyses.presentation import NOT_ESTIMATED
 from ancfpipe.scene import parse_scene
 
 HONEST = 3.0

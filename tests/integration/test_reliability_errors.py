@@ -8,12 +8,11 @@ from __future__ import annotations
 
 import json
 import os
-import tomllib
 import warnings
 
 import numpy as np
 import pytest
-
+import tomllib
 from ancfpipe import cli, scenes
 from ancfpipe.results import run
 from ancfpipe.scene import parse_scene

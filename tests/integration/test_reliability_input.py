@@ -14,7 +14,6 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from ancfpipe import scenes
 
 L_PIPE = scenes.path("l_pipe").read_text(encoding="utf-8")

@@ -7,10 +7,9 @@ from __future__ import annotations
 
 import json
 import os
-import tomllib
 
 import pytest
-
+import tomllib
 from ancfpipe import cli
 from ancfpipe.errors import InputError
 from ancfpipe.results import run

@@ -21,7 +21,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from ancfpipe import analyses, budget, cli, dynamics, eigen, scene_types, scenes, statics
 from ancfpipe.errors import ComputationError
 from ancfpipe.scene import load_scene

@@ -16,10 +16,9 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import ancfpipe
 import numpy as np
 import pytest
-
-import ancfpipe
 from ancfpipe import dynamics, statics, stepping
 
 L_PIPE = Path(__file__).resolve().parents[2] / "runtime" / "scenes" / "l_pipe.toml"

@@ -7,11 +7,10 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-import tomllib
 from pathlib import Path
 
 import pytest
-
+import tomllib
 from ancfpipe.errors import InputError
 from ancfpipe.scene import parse_scene
 
@@ -189,7 +188,6 @@ def test_unresolved_without_exponent_names_the_key():
     """A record with no recurrence and no exponent is unresolved, and the reason names
     analysis.response.lyapunov (the key that resolves it)."""
     import numpy as np
-
     from ancfpipe import analyses
     from ancfpipe.geometry import paper_l_pipe
     from ancfpipe.model import Model, Parameters

@@ -5,10 +5,8 @@ lyapunov_time without lyapunov = true, first-cycle amplitudes that do not increa
 
 from __future__ import annotations
 
-import tomllib
-
 import pytest
-
+import tomllib
 from ancfpipe.errors import InputError
 from ancfpipe.scene import parse_scene
 from cases import l_geometry

@@ -7,9 +7,7 @@ import json
 
 import numpy as np
 import pytest
-
-from ancfpipe import reduced
-from ancfpipe import cli, scenes
+from ancfpipe import cli, reduced, scenes
 from ancfpipe.scene import load_scene
 
 NAMES = scenes.names()

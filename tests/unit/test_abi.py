@@ -13,11 +13,10 @@ import json
 import re
 import shutil
 import subprocess
-import tomllib
 from pathlib import Path
 
 import pytest
-
+import tomllib
 from ancfpipe import _core
 
 REPO = Path(__file__).resolve().parents[2]

@@ -7,9 +7,7 @@ import math
 
 import numpy as np
 import pytest
-
-from ancfpipe import spectra
-from ancfpipe import analyses
+from ancfpipe import analyses, spectra
 from ancfpipe.scene import parse_scene
 
 GEOMETRY = {

@@ -7,8 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import scipy.linalg as sla
-
-from ancfpipe import _core, analyses, statics
+from ancfpipe import _core, statics
 from ancfpipe.model import band_width, to_band
 from ancfpipe.scene import load_scene
 

@@ -10,12 +10,11 @@ import os
 import re
 import sys
 import time
-import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
-
+import tomllib
 from ancfpipe import budget, classify, cli, dynamics, lyapunov, statics, timestep
 from ancfpipe.analyses import preflight
 from ancfpipe.errors import InputError

@@ -9,7 +9,6 @@ import math
 
 import numpy as np
 import pytest
-
 from ancfpipe.classify import classify, commensurate, recurrence, spectral_lines, steady_motion
 from ancfpipe.geometry import paper_l_pipe
 from ancfpipe.lyapunov import from_logs

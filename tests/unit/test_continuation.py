@@ -6,7 +6,6 @@ from __future__ import annotations
 import math
 
 import pytest
-
 from ancfpipe import eigen
 from ancfpipe.continuation import hopf_fit, limit_cycle_branch
 from ancfpipe.geometry import paper_l_pipe

@@ -20,7 +20,6 @@ import math
 
 import numpy as np
 import pytest
-
 from ancfpipe import continuation, map_continuation
 
 # x'' + c x' + k x + a x^3 = F cos(omega t), the Duffing oscillator of

@@ -8,11 +8,10 @@ import importlib
 import inspect
 import math
 import re
-import tomllib
 from pathlib import Path
 
 import pytest
-
+import tomllib
 from ancfpipe import defaults as D
 from ancfpipe import scene_types
 from ancfpipe.errors import InputError

@@ -6,7 +6,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from ancfpipe import analyses as an
 from ancfpipe import eigen
 from ancfpipe.scene import load_scene

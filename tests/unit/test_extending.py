@@ -33,7 +33,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from ancfpipe import eigen
 from ancfpipe.geometry import paper_l_pipe, straight_pipe
 from ancfpipe.model import Model, Parameters
@@ -198,9 +197,8 @@ def smoke_figures(scene_text: str) -> dict[str, list]:
     import pathlib
     import tempfile
 
-    import numpy as np
-
     import ancfpipe
+    import numpy as np
 
     path = pathlib.Path(tempfile.mkdtemp()) / "smoke.toml"
     path.write_text(scene_text)

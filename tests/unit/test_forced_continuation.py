@@ -10,14 +10,13 @@ import math
 
 import numpy as np
 import pytest
-from scipy.optimize import fsolve
-
 from ancfpipe.continuation import forced_branch
-from ancfpipe.map_continuation import continue_map
 from ancfpipe.geometry import paper_l_pipe
+from ancfpipe.map_continuation import continue_map
 from ancfpipe.model import Model, Parameters
 from ancfpipe.statics import continuation as static_path
 from ancfpipe.supports import Support
+from scipy.optimize import fsolve
 
 # x'' + c x' + k x + a x^3 = F cos(omega t): a hardening Duffing oscillator with two folds
 C, K, A, F = 0.05, 1.0, 0.05, 0.1

@@ -5,12 +5,21 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from element_cases import (CASES, DEFAULT, P_ALL_TERMS, RESIDUAL_JACOBIANS, SLOT, P, masked,
-                           parameters, rotate, states)
-
 from ancfpipe import _core, stepping
 from ancfpipe.integrators import step_of
 from ancfpipe.stepping import Options
+from element_cases import (
+    CASES,
+    DEFAULT,
+    P_ALL_TERMS,
+    RESIDUAL_JACOBIANS,
+    SLOT,
+    P,
+    masked,
+    parameters,
+    rotate,
+    states,
+)
 
 VARIANTS = _core.variant_names()
 EPS = np.finfo(float).eps

@@ -8,7 +8,6 @@ import math
 
 import numpy as np
 import pytest
-
 from ancfpipe.errors import InputError
 from ancfpipe.geometry import paper_l_pipe
 from ancfpipe.lyapunov import from_logs, lyapunov

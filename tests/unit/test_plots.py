@@ -6,8 +6,7 @@ from pathlib import Path
 import matplotlib.image as mpimg
 import numpy as np
 import pytest
-from ancfpipe import spectra
-from ancfpipe import plots
+from ancfpipe import plots, spectra
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

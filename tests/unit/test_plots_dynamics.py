@@ -7,7 +7,6 @@ from __future__ import annotations
 import matplotlib
 import numpy as np
 import pytest
-
 from ancfpipe import plot_common, plots, plots_dynamics
 
 matplotlib.use("Agg")

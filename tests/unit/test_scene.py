@@ -4,11 +4,10 @@
 import copy
 import math
 import re
-import tomllib
 
 import numpy as np
 import pytest
-
+import tomllib
 from ancfpipe.errors import InputError
 from ancfpipe.scene import (
     MIN_GAUSS_POINTS,
@@ -437,7 +436,8 @@ def test_mesh_warning_for_single_element_segments_of_a_bent_chain():
 def test_mesh_warning_thresholds_follow_the_convergence_check():
     """The premise of the stability rule, on the straight cantilever (beta = 0.5)."""
     from ancfpipe import eigen
-    from ancfpipe.model import Model, Parameters as ModelParameters
+    from ancfpipe.model import Model
+    from ancfpipe.model import Parameters as ModelParameters
 
     def u_cr(elements):
         scene = parse_scene(_straight(elements))

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from ancfpipe import _core, statics
 from ancfpipe.geometry import paper_l_pipe
 from ancfpipe.model import Model, Parameters

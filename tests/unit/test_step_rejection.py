@@ -16,10 +16,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import ancfpipe
 import numpy as np
 import pytest
-
-import ancfpipe
 from ancfpipe import defaults as D
 from ancfpipe import dynamics, statics, stepping
 

@@ -5,7 +5,6 @@ import math
 
 import numpy as np
 import pytest
-
 from ancfpipe.errors import InputError
 from ancfpipe.geometry import paper_l_pipe, straight_pipe
 from ancfpipe.supports import DofMap, Support, build_dofmap, rigid_body_modes

@@ -5,7 +5,6 @@ import math
 
 import numpy as np
 import pytest
-
 from ancfpipe.errors import InputError
 from ancfpipe.units import (
     Physical,
