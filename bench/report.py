@@ -953,8 +953,8 @@ def wp_text(rep: "Report", figs: Figures, results: dict) -> None:
 Each integrator runs each case at several settings (fixed step dt, or rtol = atol for SciPy's
 adaptive ones); the error of what a response summary reports is measured against a reference
 run and plotted against the wall time of the integration (this machine, one core). RK4 and HHT
-are the compiled loops of ancfpipe (dynamics.simulate; HHT through FirstOrder.hht, which also
-gives its Newton iterations); DOP853, Radau and BDF are scipy.integrate.solve_ivp driven by the
+are the compiled loops of ancfpipe (dynamics.simulate; HHT with full Newton through
+stepping.run, whose Run gives its Newton iterations); DOP853, Radau and BDF are scipy.integrate.solve_ivp driven by the
 compiled right-hand side (Model.first_order()) and, for Radau and BDF, the analytic Jacobian
 [[0, I], [-M^-1 (K_u + K_T(q)), -M^-1 C]] (dense, 96 states), sampled on a uniform grid by their
 dense output. Each SciPy run is stopped after {lim} (then marked with its projected time).

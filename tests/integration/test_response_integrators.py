@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""The response analysis with numerics.integrator / rho_inf / tolerance (integrators.integrate
+"""The response analysis with numerics.integrator / rho_inf / tolerance (integrators.run
 reached from a scene), through the command line and parse_scene."""
 
 from __future__ import annotations
@@ -112,7 +112,7 @@ def test_genalpha_tolerance_on_the_u8_limit_cycle(tmp_path):
     ({"integrator": "euler"}, "numerics.integrator"),
 ])
 def test_refused_where_integrate_refuses(numerics, key):
-    """A tolerance is refused when the scene is read, where integrators.integrate refuses
+    """A tolerance is refused when the scene is read, where integrators.run refuses
     it, naming the scene key; rho_inf outside [0, 1] and unknown integrators likewise."""
     with pytest.raises(InputError) as info:
         parse_scene(_limit_cycle_scene(numerics), "s.toml")
