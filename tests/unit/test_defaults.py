@@ -278,6 +278,8 @@ def test_dataclass_default(opt):
 #: Solver parameters whose default is a table constant: (module, function, parameter) ->
 #: the constant's name. Each must be written as ``D.NAME``.
 SIGNATURES = {
+    ("stepping", "coefficients", "rho_inf"): "RHO_INF",
+    ("stepping", "coefficients", "alpha"): "HHT_ALPHA",
     ("statics", "solve", "tol"): "NEWTON_TOL",
     ("statics", "newton", "tol"): "NEWTON_TOL",
     ("statics", "continuation", "u_step"): "U_STEP",
@@ -321,20 +323,11 @@ SIGNATURES = {
     ("timestep", "choose_step", "safety"): "RK4_SAFETY",
     ("timestep", "choose_step", "integrator"): "INTEGRATOR",
     ("timestep", "choose_step", "steps_per_period"): "STEPS_PER_PERIOD",
-    ("dynamics", "simulate", "integrator"): "INTEGRATOR",
-    ("dynamics", "simulate", "hht_alpha"): "HHT_ALPHA",
-    ("dynamics", "simulate", "steps_per_period"): "STEPS_PER_PERIOD",
-    ("dynamics", "simulate", "rho_inf"): "RHO_INF",
 }
 #: Literals restating a table value in the time-stepping modules, which are being rewritten
 #: elsewhere: to become ``D.NAME`` when that work lands (then remove them here).
 PENDING = {
-    ("dynamics", "simulate", "every"): "OUTPUT_EVERY",
     ("dynamics", "start_state", "perturb_tip"): "PERTURB_TIP",
-    ("integrators", "coefficients", "rho_inf"): "RHO_INF",
-    ("integrators", "coefficients", "alpha"): "HHT_ALPHA",
-    ("integrators", "integrate", "rho_inf"): "RHO_INF",
-    ("integrators", "integrate", "alpha"): "HHT_ALPHA",
     ("shooting", "shoot", "tol"): "NEWTON_TOL",
 }
 #: Literal defaults named like a table key with its value, that are another quantity.
@@ -343,7 +336,7 @@ UNRELATED = {
     ("lyapunov", "lyapunov", "transient"): "time run before the exponent's vectors start",
 }
 SOLVERS = ("statics", "eigen", "continuation", "map_continuation", "accuracy", "shooting",
-           "lyapunov", "integrators", "dynamics", "steady", "classify", "sweeps", "timestep",
+           "lyapunov", "integrators", "dynamics", "stepping", "steady", "classify", "sweeps", "timestep",
            "analyses.common", "analyses.sweep_point", "analyses.response_error")
 
 
