@@ -12,8 +12,9 @@ dataclasses or a solver's signature disagree with the table.
 
 This module imports nothing of ancfpipe (the base layer, docs/architecture.md).
 
-HHT_ALPHA: -0.05. The compiled HHT loop (_core.FirstOrder.hht) has no default of its own and
-always receives this value from dynamics.simulate; -0.05 is what every shipped scene and pinned
+HHT_ALPHA: -0.05. The one implicit loop (_core.genalpha, HHT its case by
+stepping.coefficients) has no default of its own and always receives this value from
+dynamics.simulate; -0.05 is what every shipped scene and pinned
 result uses (numerics.hht_alpha has always defaulted to it). It damps the highest (axial, Pi0)
 modes (h omega -> inf) to a spectral radius (1 + alpha) / (1 - alpha) = 0.905 per step, enough
 to keep the unresolved axial modes quiet, while damping the resolved bending motion less than
@@ -115,12 +116,12 @@ class Numerics:
         integrator: "rk4" (the paper's explicit scheme, step set by the stiff axial modes),
             "hht" (implicit HHT-alpha, step set by accuracy; several times faster for sweeps),
             "genalpha" (generalized-alpha, rho_inf) or "newmark" (average acceleration);
-            the last two run in integrators.integrate.
+            the last two run in integrators.run.
         hht_alpha: HHT numerical damping parameter in [-1/3, 0].
         steps_per_period: HHT steps per period of the fastest resolved motion.
         rho_inf: generalized-alpha spectral radius at infinity in [0, 1].
         tolerance: relative error wanted for the reported response quantities (adaptive
-            steps in integrators.integrate), or None for a fixed step.
+            steps in integrators.run), or None for a fixed step.
         error_estimate: also make the expensive error estimates (a second mesh for statics,
             modes and u_cr; a second run at dt / 2 for responses); the cheap ones are always
             made (docs/scenes.md, "Errors in summary.json").

@@ -163,7 +163,7 @@ def _numerics(top: _Table) -> Numerics:
 
 
 def _check_tolerance(t: _Table, numerics: Numerics) -> None:
-    """Refuse a tolerance where integrators.integrate would (RK4 is fixed-step; the step
+    """Refuse a tolerance where integrators.run would (RK4 is fixed-step; the step
     control fails for Newmark and for rho_inf outside integrators.ADAPTIVE_RHO)."""
     if numerics.integrator == "rk4":
         raise t.error("tolerance", "RK4 is fixed-step (the paper's scheme)",

@@ -234,7 +234,7 @@ def _tolerance_error(t0: float, values: np.ndarray, info: list[dict], tolerance:
     quasi-periodic motion), reported as ``spread``, not as an error. ``samples``: the
     worst relative estimate times its value's peak-to-peak (absolute, dimensionless length)."""
     how = ["samples_relative: per value the integrator's estimate from two runs at local "
-           "tolerances atol and atol / r (integrators.integrate), the largest relative error of "
+           "tolerances atol and atol / r (integrators.run), the largest relative error of "
            "its strobe samples, tip-X range and frequency; the worst over the periodic and "
            "static values; samples: the same times that value's tip peak-to-peak",
            "spread: the same number at the other values, where two runs part (no error)"]

@@ -141,7 +141,7 @@ def point_class(spec: PointSpec, model: Model, samples: np.ndarray, r, c: int) -
     else:
         info = classify_response(model, r.t, r.tip[:, c] - ref, r.y, r.t_final, lyap_time)
     info["source"] = "computed"
-    if r.error:  # a tolerance run's own estimate (relative errors, integrators.integrate)
+    if r.error:  # a tolerance run's own estimate (relative errors, integrators.run)
         info["integrator_error"] = {k: r.error[k] for k in ERROR_KEYS if k in r.error}
     return info
 
