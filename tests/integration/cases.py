@@ -27,6 +27,19 @@ segments = [
 """
 
 
+def forced_l_pipe(per: int, d0: float, omega: float, u: float = 5.0) -> str:
+    """The L-pipe of ``l_geometry(per)`` with the paper's beta = 0.5, Pi0 = 1e4, the flow u
+    and a base excitation d0 sin(omega t) along X, as the start of a scene's TOML."""
+    return l_geometry(per) + f"""[parameters]
+beta = 0.5
+Pi0 = 1e4
+u = {u!r}
+[excitation]
+d0 = {d0!r}
+omega = {omega!r}
+"""
+
+
 #: 2 + 2 + 2 elements: statics in a fraction of a second.
 COARSE_L_GEOMETRY = l_geometry(2)
 

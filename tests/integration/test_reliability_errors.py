@@ -16,16 +16,9 @@ import tomllib
 from ancfpipe import cli, scenes
 from ancfpipe.results import run
 from ancfpipe.scene import parse_scene
-from cases import l_geometry
+from cases import forced_l_pipe
 
-SWEEP = l_geometry(1) + """[parameters]
-beta = 0.5
-Pi0 = 1e4
-u = 5
-[excitation]
-d0 = 0.05
-omega = 45.0
-[numerics]
+SWEEP = forced_l_pipe(1, 0.05, 45.0) + """[numerics]
 integrator = "genalpha"
 tolerance = TOL
 [analysis.bifurcation]

@@ -14,16 +14,9 @@ from ancfpipe import cli
 from ancfpipe.errors import InputError
 from ancfpipe.results import run
 from ancfpipe.scene import parse_scene
-from cases import l_geometry
+from cases import forced_l_pipe, l_geometry
 
-SCENE = l_geometry(1) + """[parameters]
-beta = 0.5
-Pi0 = 1e4
-u = 5
-[excitation]
-d0 = 0.05
-omega = 20.0
-[analysis.modes]
+SCENE = forced_l_pipe(1, 0.05, 20.0) + """[analysis.modes]
 count = 2
 [analysis.bifurcation]
 parameter = "omega"

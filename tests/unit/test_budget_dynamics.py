@@ -22,16 +22,9 @@ from ancfpipe.results import run
 from ancfpipe.scene import parse_scene
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "integration"))
-from cases import l_geometry  # noqa: E402
+from cases import forced_l_pipe  # noqa: E402
 
-FORCED = l_geometry(4) + """[parameters]
-beta = 0.5
-Pi0 = 1e4
-u = 5
-[excitation]
-d0 = 0.05
-omega = 30.0
-"""
+FORCED = forced_l_pipe(4, 0.05, 30.0)
 SWEEP = "[analysis.bifurcation]\nparameter = 'omega'\nstart = 30\nstop = 32\nstep = 1\n"
 RESPONSE = "[analysis.response]\nt_end = 10.0\n"
 BRANCH = "[analysis.continuation]\nparameter = 'omega'\nstart = 30\nstop = 32\nstep = 0.5\n"
@@ -139,14 +132,7 @@ def test_a_continuation_costs_what_it_does():
     """The forced branch's estimate (points x FORCED_ITERATIONS monodromies over the longest
     period) within a factor 3 of the measured CPU time of the branch on the 1 + 1 + 1
     element L-pipe, omega 14..24 (12 points)."""
-    text = l_geometry(1) + """[parameters]
-beta = 0.5
-Pi0 = 1e4
-u = 5
-[excitation]
-d0 = 1e-4
-omega = 14.0
-[analysis.continuation]
+    text = forced_l_pipe(1, 1e-4, 14.0) + """[analysis.continuation]
 parameter = "omega"
 start = 14.0
 stop = 24.0
