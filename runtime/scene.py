@@ -329,6 +329,11 @@ def _continuation(t: _Table, ctx: dict) -> ContinuationAnalysis:
         if stop == start:
             raise t.error("stop", f"equals start = {start:g}", "give stop != start")
         step = t.get("step", when=when)
+        span = abs(stop - start)
+        if step > span:  # the first arclength step would leave the range: a one-point branch
+            raise t.error("step", f"{step:g} is larger than the omega range |stop - start| = "
+                          f"{span:g}", f"give step <= {span:g} (a tenth of it or less follows "
+                          "the response)")
         return ContinuationAnalysis(u_max=0.0, u_stop=0.0, ds=0.0,
                                     max_points=t.get("max_points", when=when), eps=(),
                                     parameter="omega", start=start, stop=stop, step=step,

@@ -11,7 +11,7 @@ import numpy as np
 from .. import defaults as D
 from ..continuation import MapBranch, forced_branch, hopf_fit, limit_cycle_branch
 from ..eigen import stability as stability_scan
-from ..errors import ComputationError, InputError
+from ..errors import ComputationError
 from ..jsonable import plain
 from ..memory import memory_guard
 from ..model import Model
@@ -93,12 +93,6 @@ def _forced_continuation(scene: Scene, model: Model, a, outdir: Path,
     ``steps_per_period``, ``u``, ``d0``. Arrays: ``omega``, ``amplitude``, ``stable``,
     ``y0``, ``multipliers``. Plots: the branch and the multipliers of its first and last
     points."""
-    span = abs(a.stop - a.start)
-    if a.step > span:  # the first arclength step would leave the range: a one-point branch
-        raise InputError("analysis.continuation.step", f"{a.step:g} is larger than the omega "
-                         f"range |stop - start| = {span:g}",
-                         f"give step <= {span:g} (a tenth of it or less follows the response)",
-                         scene.source)
     u = scene.dimensionless().u  # needs_flow does not look at a continuation
     if u != 0.0 and not model.flow:
         model = Model(model.pipe, model.supports, model.params, flow=True, base=model.base,
