@@ -48,7 +48,7 @@ t.append(time.perf_counter())
 a = scene.analyses["response"]
 q = an.common.equilibrium(scene, model, a.u, None)
 t.append(time.perf_counter())
-model.set(u=a.u)
+model = model.at(u=a.u)
 y0 = dynamics.start_state(model, q[model.free], a.perturb_tip)
 step = timestep.step_for(scene.numerics, model, q[model.free], None)
 t.append(time.perf_counter())

@@ -56,7 +56,7 @@ def measure(n_el: int) -> dict:
                   Parameters(beta=0.5, Pi0=1e4), flow=True)
     path = statics.continuation(model, [U - 0.25, U])
     q_prev, q = path.q[0][model.free], path.q[1][model.free]
-    model.set(u=U)
+    model = model.at(u=U)
     y = np.r_[dynamics.tip_perturbation(model, q, (0.0, 1e-3)), np.zeros(model.n_free)]
     fo = model.first_order()
     base = numpy_rhs(model)
@@ -85,7 +85,7 @@ def measure(n_el: int) -> dict:
                              start_converged=True)
 
     out["static"] = best_us(continuation_step, repeat=3)
-    model.set(u=U)
+    model = model.at(u=U)
     out["eig_low"] = best_us(lambda: eigen.spectrum(model, q, count=6), repeat=3)
     out["eig_full"] = best_us(lambda: eigen.spectrum(model, q), repeat=3 if n_el < 96 else 1)
     low = eigen.spectrum(model, q, count=6).w[:6]

@@ -82,7 +82,7 @@ def l_model(per: int, Pi0: float = 1e4, beta: float = 0.5, d0: float = 0.0,
 def equilibrium(model: Model, u: float) -> np.ndarray:
     n_el = model.pipe.n_elements
     q = statics.continuation(model, [u], tol=newton_tol(n_el, model.params.Pi0)).q[0]
-    model.set(u=u)
+    model = model.at(u=u)
     return q[model.free]
 
 

@@ -227,11 +227,16 @@ cdef class Assembly:
     cdef public int n, n_el, n_load
     cdef public bint has_nc, nc_linear
     cdef public tuple time_loads
+    cdef Assembly tables  # the Assembly whose kernel tables this one shares (None: its own)
+    cdef bint shared      # the tables are another's (not freed here)
 
     def __cinit__(self, variants, double[:, ::1] refs, Py_ssize_t[:, ::1] dofs, int n,
-                  double[::1] p, double[::1] x, double[::1] w):
+                  double[::1] p, double[::1] x, double[::1] w, Assembly share=None):
         cdef int e, c
         cdef const ap_kernel_info *k
+        if share is not None:  # with_parameters: the same mesh and kernels, another p
+            self._share(share, p)
+            return
         self.n_el = refs.shape[0]
         if dofs.shape[0] != self.n_el or len(variants) != self.n_el or refs.shape[1] != 9:
             raise ValueError("variants, refs (n_el, 9) and dofs (n_el, 8) must agree")
@@ -275,15 +280,37 @@ cdef class Assembly:
         self.rule.x = &self.x[0]
         self.rule.w = &self.w[0]
 
+    cdef void _share(self, Assembly other, double[::1] p) except *:
+        """Point at other's kernel tables and mesh (kept alive by a reference), own p."""
+        if p.shape[0] != AP_NPARAM:
+            raise ValueError(f"p needs {AP_NPARAM} values")
+        self.tables = other if other.tables is None else other.tables
+        self.shared = True
+        self.var, self.col, self.parts, self.law = other.var, other.col, other.parts, other.law
+        self.refs, self.dofs, self.x, self.w, self.rule = (other.refs, other.dofs, other.x,
+                                                           other.w, other.rule)
+        self.n, self.n_el, self.n_load = other.n, other.n_el, other.n_load
+        self.has_nc, self.nc_linear, self.time_loads = (other.has_nc, other.nc_linear,
+                                                        other.time_loads)
+        self.p = p.copy()
+
     def __dealloc__(self):
+        if self.shared:  # the owner frees them
+            return
         free(self.var)
         free(self.col)
         free(self.parts)
         free(self.law)
 
-    def set_parameters(self, double[::1] p):
-        """Replace the parameter vector (e.g. a new u in a continuation)."""
-        self.p[:] = p
+    def with_parameters(self, double[::1] p):
+        """The same assembly with the parameter vector p (AP_NPARAM values): a new
+        Assembly sharing this one's kernel tables and mesh (this one is unchanged)."""
+        return Assembly(None, self.refs, self.dofs, self.n, p, self.x, self.w, share=self)
+
+    @property
+    def parameters(self):
+        """The parameter vector (a copy)."""
+        return np.array(self.p)
 
     cdef inline void _element(self, const ap_kernel_info *k, int e, const double *q,
                               const double *qd, const double *qdd, double t,

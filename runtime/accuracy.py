@@ -31,7 +31,8 @@ from .integrators import RANGE_FLOOR, amplification
 from .jsonable import plain
 from .model import Model
 from .spectra import dominant_frequency
-from .statics import continuation, solve_tangent
+from .statics import path as static_path
+from .statics import solve_tangent
 from .stepping import Options, coefficients
 from .supports import Support
 from .timestep import choose_step, steps_covering
@@ -149,7 +150,7 @@ class StaticEstimate:
     """Equilibria at the flow velocities ``u`` with their errors.
 
     Attributes:
-        u: flow velocities (sorted, >= 0).
+        u: flow velocities (sorted).
         residual: max |K_u q + f_el(q)| (free coordinates, dimensionless force) at each
             equilibrium of the caller's mesh: the Newton residual.
         tip: tip position (n_u, 2) [X, Y] with its discretisation error.
@@ -166,15 +167,14 @@ def static_estimate(model: Model, u: Sequence[float], u_step: float = D.U_STEP,
                     tol: float = D.NEWTON_TOL,
                     order: float = SPATIAL_ORDER, factor: int = 2) -> StaticEstimate:
     """Static equilibria (eq. 7, continued from u = 0) with the Newton residual and the
-    discretisation error of the tip position (second mesh + Richardson).
-
-    The model is left at the largest u.
+    discretisation error of the tip position (second mesh + Richardson); both meshes by
+    statics.path (mirrored in |u| only where the static residual is even in u).
     """
     t0 = time.perf_counter()
-    us = np.sort(np.abs(np.asarray(u, dtype=float).ravel()))
-    path = continuation(model, us, u_step=u_step, tol=tol)
+    us = np.sort(np.asarray(u, dtype=float).ravel())
+    path = static_path(model, us, u_step=u_step, tol=tol)
     fine = refined(model, factor)
-    fine_path = continuation(fine, us, u_step=u_step, tol=_fine_tol(tol, factor))
+    fine_path = static_path(fine, us, u_step=u_step, tol=_fine_tol(tol, factor))
     tip, tip_fine = model.tip(path.q), fine.tip(fine_path.q)
     ext, err, _ = richardson(tip, tip_fine, order, factor)
     est = Estimate(tip, err, _mesh_method("tip position", model, factor, order),
@@ -186,9 +186,7 @@ def static_estimate(model: Model, u: Sequence[float], u_step: float = D.U_STEP,
 
 
 def _equilibrium(model: Model, u: float, u_step: float, tol: float) -> np.ndarray:
-    q = continuation(model, [abs(u)], u_step=u_step, tol=tol).q[0][model.free]
-    model.set(u=float(u))
-    return q
+    return static_path(model, [u], u_step=u_step, tol=tol).q[0][model.free]
 
 
 def modes_estimate(model: Model, u: float, count: int = D.MODES_COUNT, u_step: float = D.U_STEP,
@@ -198,12 +196,12 @@ def modes_estimate(model: Model, u: float, count: int = D.MODES_COUNT, u_step: f
     eigen.spectrum orders them) with their discretisation errors |w - w_exact|.
 
     The refined mesh's frequencies are matched to the caller's by nearest value
-    (eigen.track). The model is left at u.
+    (eigen.track).
     """
     t0 = time.perf_counter()
-    w = spectrum(model, _equilibrium(model, u, u_step, tol)).w[:count]
+    w = spectrum(model, _equilibrium(model, u, u_step, tol), u=u).w[:count]
     fine = refined(model, factor)
-    w_fine = spectrum(fine, _equilibrium(fine, u, u_step, _fine_tol(tol, factor))).w
+    w_fine = spectrum(fine, _equilibrium(fine, u, u_step, _fine_tol(tol, factor)), u=u).w
     matched = track([w, w_fine], w.size)[1]
     ext, err, _ = richardson(w, matched, order, factor)
     return Estimate(w, err, _mesh_method("complex frequencies", model, factor, order),
@@ -273,23 +271,18 @@ def critical_estimates(model: Model, u_max: float, u_min: float = D.STABILITY_U_
 def newton_tip_error(model: Model, us: Sequence[float], q: np.ndarray) -> np.ndarray:
     """The tip position's error (n_u, 2) [X, Y] due to the Newton residual of each equilibrium
     q[i] (full coordinates) at us[i]: |dq| at the tip with dq = K^-1 r, K the tangent of eq. (9)
-    and r the residual of eq. (7) (one solve per state; zero where the tip is held). The
-    model is left at its u."""
+    and r the residual of eq. (7) (one solve per state; zero where the tip is held)."""
 
     pos = -np.ones(model.pipe.n_coords, dtype=int)
     pos[model.free] = np.arange(model.n_free)
     i = 4 * model.pipe.tip_node
     slots = pos[i:i + 2]
     out = np.zeros((len(us), 2))
-    saved = model.params.u
-    try:
-        for k, (u, qk) in enumerate(zip(us, np.atleast_2d(q))):
-            model.set(u=float(u))
-            qf = qk[model.free]
-            dq = solve_tangent(model.static_tangent(qf), model.static_residual(qf))
-            out[k] = [abs(dq[s]) if s >= 0 else 0.0 for s in slots]
-    finally:
-        model.set(u=saved)
+    for k, (u, qk) in enumerate(zip(us, np.atleast_2d(q))):
+        at_u = model.at(u=float(u))
+        qf = qk[model.free]
+        dq = solve_tangent(at_u.static_tangent(qf), at_u.static_residual(qf))
+        out[k] = [abs(dq[s]) if s >= 0 else 0.0 for s in slots]
     return out
 
 

@@ -48,11 +48,10 @@ def measure(per_segment: Sequence[int] = (4, 16, 32, 48), repeat: int = 3) -> di
 
     rows = []
     for per in per_segment:
-        m = Model(paper_l_pipe(per), (Support(0, "clamped"),), Parameters(beta=0.5, Pi0=1e4),
-                  flow=True)
+        m = Model(paper_l_pipe(per), (Support(0, "clamped"),),
+                  Parameters(u=5.0, beta=0.5, Pi0=1e4))
         n_el, n = m.pipe.n_elements, m.pipe.n_coords
         dense = 8.0 * n * n
-        m.set(u=5.0)
         q = statics.continuation(m, [5.0]).q[0][m.free]
         K, _ = statics.tangent_and_scale(m, q)
         calls = [0]

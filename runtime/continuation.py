@@ -92,18 +92,16 @@ class CycleBranch:
 
 
 def _map(model: Model, y: np.ndarray, T: float, u: float, steps: int):
-    model.set(u=u)
-    rhs = model.first_order()
-    yT, Phi = period_map(model, y, 0.0, T, steps, rhs)
+    at_u = model.at(u=u)
+    rhs = at_u.first_order()
+    yT, Phi = period_map(at_u, y, 0.0, T, steps, rhs)
     return yT, Phi, rhs
 
 
 def _du(model: Model, y: np.ndarray, T: float, u: float, steps: int) -> np.ndarray:
     out = []
     for s in (1.0, -1.0):
-        model.set(u=u + s * DU)
-        out.append(simulate(model, y, T, Options(dt=T / steps, every=0.0)).y)
-    model.set(u=u)
+        out.append(simulate(model, y, T, Options(dt=T / steps, every=0.0), u=u + s * DU).y)
     return (out[0] - out[1]) / (2 * DU)
 
 
@@ -117,8 +115,7 @@ def _newton(model, X, steps, extra, tol, max_iter):
     equation extra(X) -> (value, gradient)."""
     m = X.size - 2
     y_r = X[:m].copy()
-    model.set(u=float(X[-1]))
-    f_r = model.first_order()(0.0, y_r)
+    f_r = model.at(u=float(X[-1])).first_order()(0.0, y_r)
     for it in range(1, max_iter + 1):
         y, T, u = X[:m], float(X[m]), float(X[m + 1])
         yT, Phi, rhs = _map(model, y, T, u, steps)
@@ -157,6 +154,10 @@ def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
     RK4 step at the Hopf equilibrium, fixed along the branch. The branch is followed upwards
     in u: a ``u_stop`` not above u_cr is refused (InputError naming ``u_stop``).
     """
+    if len(eps) < 2 or any(not e > 0 for e in eps) or any(b <= a for a, b in zip(eps, eps[1:])):
+        raise InputError("eps", f"needs at least two increasing amplitudes > 0, got {list(eps)} "
+                         "(the branch's secant starts from the first two cycles)",
+                         f"give e.g. eps = {list(D.CYCLE_EPS)}")
     if not u_stop > u_cr:
         raise InputError("u_stop", f"{u_stop:g} is not above the Hopf point u_cr = {u_cr:.6g}, "
                          "where the limit cycle's branch starts and from which it is followed "
@@ -164,7 +165,8 @@ def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
     n = model.n_free
     q_eq = static_path(model, [u_cr]).q[0][model.free]
     y_eq = np.r_[q_eq, np.zeros(n)]
-    M, C, K = model.linearised(q_eq)
+    hopf = model.at(u=u_cr)
+    M, C, K = hopf.linearised(q_eq)
     A = np.block([[np.zeros((n, n)), np.eye(n)],
                   [-np.linalg.solve(M, K), -np.linalg.solve(M, C)]])
     lam, V = np.linalg.eig(A)
@@ -173,7 +175,7 @@ def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
     v = V[:, k] / np.abs(V[:, k]).max()
     e = v.real / np.linalg.norm(v.real)
     T_cr = 2 * math.pi / omega_cr
-    steps = int(math.ceil(T_cr / choose_step(model, q_eq).dt))
+    steps = int(math.ceil(T_cr / choose_step(hopf, q_eq).dt))
     branch = CycleBranch(u_cr, omega_cr, steps=steps, tol=tol)
     X_list = []
     for a in eps:
@@ -241,7 +243,6 @@ def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
     branch.stop_reason = (f"u_stop = {u_stop:g} reached" if last >= u_stop else
                           f"max_points = {max_points} reached at u = {last:.6g}, below "
                           f"u_stop = {u_stop:g}")
-    model.set(u=last)
     return branch
 
 
@@ -287,9 +288,9 @@ def _point(model: Model, X: np.ndarray, Phi: np.ndarray, steps: int,
     m = X.size - 2
     mu = np.linalg.eigvals(Phi)
     mu = mu[np.argsort(-np.abs(mu))]
-    model.set(u=float(X[-1]))
     return CyclePoint(float(X[-1]), float(X[m]), X[:m].copy(),
-                      _amplitude(model, X[:m], float(X[m]), steps), floquet(mu, True), mu,
+                      _amplitude(model.at(u=float(X[-1])), X[:m], float(X[m]), steps),
+                      floquet(mu, True), mu,
                       iterations)
 
 
@@ -328,10 +329,9 @@ def pipe_period_map(model: Model, steps: int) -> PeriodMap:
     DOMEGA; the step T / steps and the forcing both move)."""
 
     def plain(y, omega):
-        model.set(omega=omega)
         T = 2 * math.pi / omega
         try:
-            return simulate(model, y, T, Options(dt=T / steps, every=0.0)).y
+            return simulate(model.at(omega=omega), y, T, Options(dt=T / steps, every=0.0)).y
         except ComputationError as err:
             err.add_note(f"within one forcing period at omega = {omega:.6g}; take a smaller "
                          "continuation step")
@@ -340,8 +340,7 @@ def pipe_period_map(model: Model, steps: int) -> PeriodMap:
     def pmap(y, omega):
         d = DOMEGA * omega
         dp = (plain(y, omega + d) - plain(y, omega - d)) / (2 * d)
-        model.set(omega=omega)
-        P, Phi = period_map(model, y, 0.0, 2 * math.pi / omega, steps)
+        P, Phi = period_map(model.at(omega=omega), y, 0.0, 2 * math.pi / omega, steps)
         return P, Phi, dp
 
     return pmap
@@ -352,9 +351,9 @@ def _forced_amplitude(model: Model, steps: int, coordinate: int = 0) -> Callable
     length), every RK4 step."""
 
     def amplitude(y, omega):
-        model.set(omega=omega)
         T = 2 * math.pi / omega
-        x = simulate(model, y, (steps + 1) * (T / steps), Options(dt=T / steps)).tip
+        x = simulate(model.at(omega=omega), y, (steps + 1) * (T / steps),
+                     Options(dt=T / steps)).tip
         return float(0.5 * (x[:, coordinate].max() - x[:, coordinate].min()))
 
     return amplitude
@@ -387,11 +386,10 @@ def forced_branch(model: Model, q_eq: np.ndarray, omega_start: float, omega_stop
     y_eq = np.r_[q_eq, np.zeros(n)]
 
     def after(time: float) -> np.ndarray:
-
-        model.set(omega=omega_start)
         T = 2 * math.pi / omega_start
         t_end = steps_covering(time, T) * T
-        return simulate(model, y_eq, t_end, Options(record_from=t_end, period=T)).y
+        return simulate(model.at(omega=omega_start), y_eq, t_end,
+                        Options(record_from=t_end, period=T)).y
 
     y = after(transient) if transient > 0.0 else y_eq
     longer = max(2 * transient, RESTART_TRANSIENT)
@@ -402,5 +400,4 @@ def forced_branch(model: Model, q_eq: np.ndarray, omega_start: float, omega_stop
                           restart=lambda: (after(longer), f"the state after a transient of "
                                                           f"{longer:g}"))
     branch.steps = steps
-    model.set(omega=branch.points[-1].p)
     return branch

@@ -33,13 +33,13 @@ def simulate(model: Model, y0: np.ndarray, t_end: float, options: Options | None
     """Integrate eq. (5) from y0 = [q_free, qd_free] at t0 to t_end with ``options``
     (stepping.Options; default: RK4 at timestep.choose_step's step, the tip every step).
 
-    ``u``: the flow velocity (default the model's current one; the model is left as it was).
+    ``u``: the flow velocity (default the model's; the model is not changed).
     Returns the stepping.Run (records, final state, work, ``error`` if estimated); raises
     ComputationError if a run fails (stepping.Status: blow-up beyond 1e6 or non-finite, Newton,
     the step control), naming the fix.
     """
-    with model.at(u=u):
-        return integrators.run(model, y0, t0, t_end, Options() if options is None else options)
+    return integrators.run(model.at(u=u), y0, t0, t_end,
+                           Options() if options is None else options)
 
 
 def simulate_with(numerics: Numerics, model: Model, y0: np.ndarray, t_end: float,

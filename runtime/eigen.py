@@ -48,16 +48,14 @@ class Spectrum:
 def spectrum(model: Model, q_free: np.ndarray, with_modes: bool = False,
              u: float | None = None, count: int | None = None) -> Spectrum:
     """Eigenvalues of the state matrix [[0, I], [-M^-1 K, -M^-1 C]] (eqs. 8-9) about
-    ``q_free``, at flow velocity ``u`` (default: the model's current u; the model is left
-    as it was).
+    ``q_free``, at flow velocity ``u`` (default: the model's u; the model is not changed).
 
     ``count``: only the lowest modes are needed; ``lam`` then holds (at least) the 2 count
     eigenvalues of smallest |lambda| (``lowest``: shift-invert Arnoldi, residual-checked,
     the dense solve when it does not converge), ``w`` the modes among them. Default (None)
     and ``with_modes``: every eigenvalue, dense.
     """
-    with model.at(u=u):
-        M, C, K = model.linearised(q_free)
+    M, C, K = model.at(u=u).linearised(q_free)
     if count is not None and not with_modes:
         lam = lowest(M, C, K, 2 * count)
         if lam is not None:
@@ -253,16 +251,15 @@ def stability(model: Model, u_max: float, u_min: float = D.STABILITY_U_MIN,
     for dense in (False, True):
         specs = []
         for u, q in zip(grid, path.q):
-            model.set(u=float(u))
-            specs.append(spectrum(model, q[model.free], count=None if dense else watch))
+            specs.append(spectrum(model, q[model.free], u=float(u),
+                                  count=None if dense else watch))
             if progress is not None:
                 progress(f"stability: u = {u:.3f}")
         first = next((i for i, s in enumerate(specs) if _unstable(s)), None)
         if dense or first == 0:
             break
         last = len(grid) - 1 if first is None else first - 1
-        model.set(u=float(grid[last]))
-        if not _unstable(spectrum(model, path.q[last][model.free])):
+        if not _unstable(spectrum(model, path.q[last][model.free], u=float(grid[last]))):
             break
     branches = track([s.w for s in specs], count)
     if first is None or first == 0:
@@ -278,7 +275,7 @@ def stability(model: Model, u_max: float, u_min: float = D.STABILITY_U_MIN,
         residual.append(point.residual.max())
         relative.append(point.relative.max())
         q_u = point.q[0][model.free]
-        return spectrum(model, q_u, count=None if dense else watch), q_u
+        return spectrum(model, q_u, u=u, count=None if dense else watch), q_u
 
     secant = True
     while hi - lo > tol:

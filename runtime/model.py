@@ -12,9 +12,8 @@ their reference values.
 
 from __future__ import annotations
 
-import contextlib
+import copy
 import dataclasses
-from collections.abc import Iterator
 from dataclasses import dataclass, field, fields
 
 import numpy as np
@@ -103,10 +102,10 @@ class Model:
     Args:
         pipe: meshed reference configuration (dimensionless).
         supports: supports at nodes.
-        params: parameters; ``u`` and the excitation may be changed later with ``set`` or,
-            for one computation, ``at``.
-        flow: use kernels with flow terms (default: u != 0); a later u != 0 switches them on.
-        base: use kernels with base excitation (default: d0 != 0); likewise for d0 != 0.
+        params: parameters; ``at`` gives the model at other ones (this one never changes).
+        flow: use kernels with flow terms: True always (also at u = 0), None (default)
+            where u != 0.
+        base: use kernels with base excitation: True always, None (default) where d0 != 0.
         gauss_points: quadrature points per element (defaults.GAUSS_POINTS).
     """
 
@@ -119,6 +118,7 @@ class Model:
     dofmap: DofMap = field(init=False)
 
     def __post_init__(self) -> None:
+        self._wanted = (self.flow, self.base)  # as asked: True keeps the kernels in ``at``
         self.flow = bool(self.params.u != 0.0) if self.flow is None else bool(self.flow)
         self.base = bool(self.params.d0 != 0.0) if self.base is None else bool(self.base)
         if self.params.u != 0.0 and not self.flow:
@@ -142,38 +142,30 @@ class Model:
                                    self.pipe.n_coords, self.params.vector(), x, w)
 
     # -- parameters -----------------------------------------------------------------------
-    def set(self, **changes: float) -> None:
-        """Change parameters in place (e.g. ``set(u=7.3)``).
-
-        A u != 0 on a model built without flow kernels (or d0 != 0 without excitation
-        kernels) switches them on: the same model with the fuller kernels (the mass and the
-        coordinates are unchanged; the kernels stay the fuller ones afterwards).
+    def at(self, **changes: float | None) -> Model:
+        """This model with parameters changed (``at(u=7.3)``; None values are ignored): a new
+        Model, this one unchanged. It shares the mesh, the supports and (while M is the same)
+        the factorised mass; its kernels share the compiled tables where the variant is the
+        same (``Assembly.with_parameters``). The variant is chosen from the new parameters:
+        flow kernels for u != 0 (always, if this model was built with flow=True), excitation
+        kernels for d0 != 0 (always, if built with base=True).
         """
-        params = self.params.replace(**changes)
-        flow = self.flow or params.u != 0.0
-        base = self.base or params.d0 != 0.0
-        self.params = params
-        if (flow, base) != (self.flow, self.base):
-            self.flow, self.base = flow, base
-            self._assemble()
-        else:
-            self._asm.set_parameters(params.vector())
-
-    @contextlib.contextmanager
-    def at(self, **changes: float) -> Iterator[Model]:
-        """The model with parameters changed for the ``with`` block only (``at(u=7.3)``);
-        None values are ignored. The explicit-u functions (statics.equilibrium,
-        eigen.spectrum(..., u=), dynamics.simulate(..., u=)) run inside it."""
         changes = {k: v for k, v in changes.items() if v is not None}
-        saved = self.params
-        if changes:
-            self.set(**changes)
-        try:
-            yield self
-        finally:
-            if changes:
-                self.params = saved
-                self._asm.set_parameters(saved.vector())
+        if not changes:
+            return self
+        params = self.params.replace(**changes)
+        new = copy.copy(self)
+        new.params = params
+        new.flow = self._wanted[0] is True or params.u != 0.0
+        new.base = self._wanted[1] is True or params.d0 != 0.0
+        if (new.flow, new.base) == (self.flow, self.base):
+            new._asm = self._asm.with_parameters(params.vector())
+        else:
+            new._assemble()
+        new._mass = new._asm.part("mass", "qdd")
+        if not np.array_equal(new._mass, self._mass):  # a parameter of the mass changed
+            new._mass_chol = None
+        return new
 
     @property
     def n_free(self) -> int:

@@ -310,7 +310,7 @@ def continuation(model: Model, targets: Sequence[float], u_step: float = D.U_STE
     The step in u is at most ``u_step``, halved when Newton fails, and the predictor is the
     path tangent dq/du = -K^-1 dR/du (docs/model.md, "Static continuation": a jump of 1 in u
     fails near u = 9). The states are returned in the order reached (targets ascending, or
-    descending below u_start). The model's u is left at the last target. Raises
+    descending below u_start). The model is not changed (each u is ``model.at(u=...)``). Raises
     ComputationError if Newton fails at u_start, stalls at round-off above ``tol`` (halving
     cannot help), or the step collapses below ``min_step`` (the path has a fold or divergence
     point there).
@@ -326,14 +326,14 @@ def continuation(model: Model, targets: Sequence[float], u_step: float = D.U_STE
     sign = -1.0 if down else 1.0  # the direction of continuation in u
     q = model.q0[model.free].copy() if q_start is None else np.array(q_start, dtype=float)
     u = float(u_start)
-    model.set(u=u)
+    at_u = model.at(u=u)
     if (start_converged and q_start is not None and targets.size
             and sign * (targets[0] - u) > 1e-12):
         last = None  # q_start is an equilibrium at u_start already (a path's point)
     else:
-        last = solve(model, q, tol)
+        last = solve(at_u, q, tol)
         if not last.converged:
-            raise failure(model, last, tol)
+            raise failure(at_u, last, tol)
         q = last.q
     states, norms, rels, steps = [], [], [], 0
     for target in targets:
@@ -341,30 +341,27 @@ def continuation(model: Model, targets: Sequence[float], u_step: float = D.U_STE
         while sign * (target - u) > 1e-14:
             h = min(h, sign * (target - u))
             u_new = target if sign * (target - u) - h < 1e-12 else u + sign * h
-            pred = (q + (u_new - u) * _path_tangent(model, q) if model.flow and sign * u > 0
+            pred = (q + (u_new - u) * _path_tangent(at_u, q) if at_u.flow and sign * u > 0
                     else q)
-            model.set(u=u_new)
-            trial = solve(model, pred, tol)
+            at_new = model.at(u=u_new)
+            trial = solve(at_new, pred, tol)
             if not trial.converged:
                 if trial.cause == "stalled":
-                    raise failure(model, trial, tol)
-                model.set(u=u)
+                    raise failure(at_new, trial, tol)
                 h *= 0.5
                 if h < min_step:
-                    model.set(u=u_new)
                     raise failure(
-                        model, trial, tol,
+                        at_new, trial, tol,
                         f" (continuing from u = {u:.6g}; the step in u was halved to {h:.1e} "
                         "without convergence)",
                         f"the static path has a fold or divergence point near u = {u:.6g}, "
                         "where no nearby equilibrium is found: ask for u "
                         f"{'above' if down else 'below'} it")
                 continue
-            q, u, steps, last = trial.q, u_new, steps + 1, trial
+            q, u, steps, last, at_u = trial.q, u_new, steps + 1, trial, at_new
             h = min(u_step, 2.0 * h)
             if progress is not None:
                 progress(u)
-        model.set(u=float(target))
         states.append(model.full(q))
         norms.append(last.residual)
         rels.append(last.relative)
@@ -381,7 +378,7 @@ def path(model: Model, us: Sequence[float], u_step: float = D.U_STEP,
     derivation generates: the flow's static terms go with u^2 in the paper's model) the
     equilibria at -u are those at u and the path is continued in |u| from 0 (eq. 7);
     otherwise from 0 up through the targets >= 0 and down through the negative ones. The
-    model is left at the last entry of ``us``.
+    model is not changed.
     """
     us = np.asarray(us, dtype=float).ravel()
     if model.static_even_in_u:
@@ -399,17 +396,14 @@ def path(model: Model, us: Sequence[float], u_step: float = D.U_STEP,
         found = continuation(model, targets, u_step=u_step, tol=tol, progress=progress)
         q[order], residual[order], relative[order] = found.q, found.residual, found.relative
         steps += found.steps
-    if us.size:
-        model.set(u=float(us[-1]))
     return StaticPath(us, q, residual, steps, relative)
 
 
 def equilibrium(model: Model, u: float = 0.0, u_step: float = D.U_STEP,
                 tol: float = D.NEWTON_TOL) -> np.ndarray:
     """The static equilibrium at u (full coordinates), continued from u = 0 (``path``: in |u|
-    where the static residual is even in u). The model's parameters are as before afterwards."""
-    with model.at(u=float(u)):
-        return path(model, [float(u)], u_step, tol).q[0]
+    where the static residual is even in u). The model is not changed."""
+    return path(model, [float(u)], u_step, tol).q[0]
 
 
 def _path_tangent(model: Model, q: np.ndarray) -> np.ndarray:

@@ -127,13 +127,12 @@ def choose_step(model: Model, q_free: np.ndarray, dt: float | None = None,
 
     Implicit: 2 pi / (steps_per_period * omega_fast), omega_fast the larger of the 4th lowest |w|
     and twice the forcing frequency. With ``period`` the step divides it exactly. ``u``:
-    the flow velocity (default the model's current one; the model is left as it was).
+    the flow velocity (default the model's; the model is not changed).
     """
     if integrator in IMPLICIT:  # only the lowest 4 modes set the step: no dense solve
         spec = spectrum(model, q_free, u=u, count=4)
-        with model.at(u=u):
-            rho = max(largest_magnitude(*model.linearised(q_free)),
-                      float(np.abs(spec.lam).max()))
+        rho = max(largest_magnitude(*model.at(u=u).linearised(q_free)),
+                  float(np.abs(spec.lam).max()))
         mag = np.abs(spec.lam)
         low = float(mag[mag > 1e-9 * rho].min())
         dt_max = 2 * math.sqrt(2) / rho  # about (the imaginary-axis limit)

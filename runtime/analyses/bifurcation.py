@@ -113,7 +113,7 @@ def run(scene: Scene, model: Model, analysis: BifurcationAnalysis, outdir: Path,
     q_eq = None
     if a.parameter == "omega":
         q_eq = equilibrium(scene, model, u0, progress)[model.free]
-    model.set(u=u0, omega=scene.excitation.omega if scene.excitation else 0.0)
+    model = model.at(u=u0, omega=scene.excitation.omega if scene.excitation else 0.0)
     key = sweep_key(a.parameter, _sweep_settings(scene, model, a, perturb))
     spec = PointSpec(token=key, pipe=model.pipe, supports=tuple(model.supports),
                      params=model.params, flow=model.flow, base=model.base,
@@ -199,9 +199,8 @@ def _sweep_error(scene: Scene, model: Model, spec: PointSpec, values: np.ndarray
     warm = result.states[i - 1] if a.warm_start and i > 0 else None
     n = model.n_free
     q_eq = spec.q_eq if a.parameter == "omega" else np.asarray(result.states[i])[1:1 + n]
-    with model.at(**{a.parameter: float(values[i])}):
-        period = 2 * math.pi / float(values[i]) if a.parameter == "omega" else None
-        h = step_for(num, model, q_eq, num.dt, period).dt
+    period = 2 * math.pi / float(values[i]) if a.parameter == "omega" else None
+    h = step_for(num, model.at(**{a.parameter: float(values[i])}), q_eq, num.dt, period).dt
     if progress is not None:
         progress(f"bifurcation: error estimate, {a.parameter} = {values[i]:g} at dt = {h:.3g} "
                  "and dt / 2")

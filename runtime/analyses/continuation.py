@@ -43,9 +43,6 @@ def run(scene: Scene, model: Model, analysis, outdir: Path,
     a = analysis
     if a.parameter == "omega":
         return _forced_continuation(scene, model, a, outdir, progress, plot=plot)
-    if not model.flow:  # no analysis of the scene at u != 0: the flow kernels are needed
-        model = Model(model.pipe, model.supports, model.params, flow=True, base=model.base,
-                      gauss_points=model.gauss_points)
     st = stability_scan(model, a.u_max, 0.0, scene.numerics.u_step, HOPF_TOL,
                         newton_tol=scene.numerics.newton_tol, progress=throttled(progress))
     if st.u_cr is None or st.kind != "flutter":
@@ -94,11 +91,8 @@ def _forced_continuation(scene: Scene, model: Model, a, outdir: Path,
     ``y0``, ``multipliers``. Plots: the branch and the multipliers of its first and last
     points."""
     u = scene.dimensionless().u  # needs_flow does not look at a continuation
-    if u != 0.0 and not model.flow:
-        model = Model(model.pipe, model.supports, model.params, flow=True, base=model.base,
-                      gauss_points=model.gauss_points)
     q_eq = equilibrium(scene, model, u, progress)[model.free]
-    model.set(u=u)
+    model = model.at(u=u)  # the flow kernels where u != 0
     if progress is not None:
         progress(f"continuation: the forced response in omega from {a.start:g} towards "
                  f"{a.stop:g} (u = {u:g}, d0 = {model.params.d0:g})")
@@ -158,10 +152,10 @@ def _branch_error(scene: Scene, model: Model, branch, hopf_tol: float | None,
     if progress is not None:
         progress("continuation: error estimate, the last point at twice the steps per period")
     if forced:
-        model.set(omega=float(last.p))
+        model = model.at(omega=float(last.p))
         orbit = shoot(model, last.y0, steps=2 * branch.steps, tol=D.NEWTON_TOL)
     else:
-        model.set(u=float(last.u))
+        model = model.at(u=float(last.u))
         orbit = shoot(model, last.y0, period=last.period, steps=2 * branch.steps,
                       tol=D.NEWTON_TOL)
         fields["period"] = abs(orbit.period - last.period) * 16.0 / 15.0

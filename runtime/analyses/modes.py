@@ -33,8 +33,7 @@ def run(scene: Scene, model: Model, analysis: ModesAnalysis, outdir: Path,
     num = scene.numerics
     eq = static_path(model, [analysis.u], num.u_step, num.newton_tol, progress)
     q = eq.q[0]
-    model.set(u=analysis.u)
-    spec = spectrum(model, q[model.free], with_modes=True)
+    spec = spectrum(model, q[model.free], with_modes=True, u=analysis.u)
     k = min(analysis.count, spec.w.size)
     w, shapes = spec.w[:k], spec.modes[:, :k]
     summary: dict = {"u": float(analysis.u), "omega": [[float(z.real), float(z.imag)] for z in w]}
@@ -69,5 +68,4 @@ def _modes_error(scene: Scene, model: Model, a: ModesAnalysis, eq: StaticPath,
         how.append(f"omega: {est.method}")
     else:
         fields["omega"] = NOT_ESTIMATED
-    model.set(u=a.u)
     return error_entry(how, t0, **fields)

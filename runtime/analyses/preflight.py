@@ -47,8 +47,7 @@ def preflight(scene: Scene, model: Model) -> None:
             continue
         if dt is not None:
             u = a.u if isinstance(a, ResponseAnalysis) else scene_u(scene, model)
-            with model.at(u=u):
-                _step(scene, model, model.q0[model.free], dt, key)
+            _step(scene, model.at(u=u), model.q0[model.free], dt, key)
 
 
 #: RK4 steps at the least between two re-orthonormalisations of an exponent's tangent.

@@ -44,7 +44,7 @@ def run(scene: Scene, model: Model, analysis: ResponseAnalysis, outdir: Path,
     """
     a = analysis
     q_eq = equilibrium(scene, model, a.u, progress)
-    model.set(u=a.u)
+    model = model.at(u=a.u)
     q_free = q_eq[model.free]
     try:
         y0 = start_state(model, q_free, a.perturb_tip)

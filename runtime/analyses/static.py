@@ -55,7 +55,6 @@ def _static_error(scene: Scene, model: Model, us: list[float], path: StaticPath)
     NOT_ESTIMATED. Absolute, dimensionless lengths."""
     t0 = time.perf_counter()
     num = scene.numerics
-    saved = model.params.u
     how = ["newton_residual: achieved max |r| (absolute, and relative to the force scale s)",
            "tip_newton: |dq| at the tip, dq = K^-1 r with the tangent at each equilibrium"]
     fields = newton_fields(float(path.residual.max(initial=0.0)),
@@ -64,11 +63,10 @@ def _static_error(scene: Scene, model: Model, us: list[float], path: StaticPath)
     if num.error_estimate:
         est = accuracy.static_estimate(model, us, num.u_step, num.newton_tol)
         row = {float(u): i for i, u in enumerate(est.u)}
-        fields["tip_discretisation"] = np.array([est.tip.error[row[abs(float(u))]]
+        fields["tip_discretisation"] = np.array([est.tip.error[row[float(u)]]
                                                  for u in us])
         fields["tip_discretisation_wall_time"] = est.tip.wall_time
         how.append(f"tip_discretisation: {est.tip.method}")
     else:
         fields["tip_discretisation"] = NOT_ESTIMATED
-    model.set(u=saved)
     return error_entry(how, t0, **fields)

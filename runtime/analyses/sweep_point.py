@@ -62,14 +62,16 @@ def sweep_point(spec: PointSpec, value: float, warm: np.ndarray | None
     """One value of a bifurcation sweep (the task given to sweeps.run_sweep).
 
     Equilibrium: an omega sweep uses ``spec.q_eq`` (the scene's u); a u sweep continues the
-    statics to |u| from the previous value's equilibrium (``warm``) or from u = 0. Start: a
+    statics to u (to |u| where the static residual is even in u, ``Model.static_even_in_u``)
+    from the previous value's equilibrium (``warm``, when u lies beyond it) or from u = 0. Start: a
     forced system continues from the previous value's final state when there is one, else
     (and always without excitation) the tip is displaced by ``perturb`` from the equilibrium,
     with zero rates. Sampling: ``steady.stroboscopic`` or ``steady.peaks``.
 
     Returns:
-        (samples: tip coordinate minus the reference tip's, state [|u|, q_eq, y_final]) with
-        q_eq the equilibrium's and y_final = [q, qd] the final free coordinates.
+        (samples: tip coordinate minus the reference tip's, state [u_eq, q_eq, y_final]) with
+        u_eq the u the equilibrium was solved at (|u| where the statics is even in u), q_eq
+        its and y_final = [q, qd] the final free coordinates.
     """
     samples, state, _, _ = _sampled(spec, value, warm)
     return samples, state
@@ -91,16 +93,16 @@ def _sampled(spec: PointSpec, value: float, warm: np.ndarray | None):
     model = worker_model(spec)
     n = model.n_free
     if a.parameter == "omega":
-        model.set(u=spec.params.u, omega=float(value))
-        mag, q_eq = abs(spec.params.u), spec.q_eq
+        model = model.at(u=spec.params.u, omega=float(value))
+        u_eq, q_eq = abs(spec.params.u), spec.q_eq
     else:
-        mag = abs(float(value))
-        if warm is not None and warm[0] <= mag + 1e-12:
-            path = continuation(model, [mag], u_step=num.u_step, tol=num.newton_tol,
+        u_eq = abs(float(value)) if model.static_even_in_u else float(value)
+        if warm is not None and warm[0] * u_eq >= 0.0 and abs(warm[0]) <= abs(u_eq) + 1e-12:
+            path = continuation(model, [u_eq], u_step=num.u_step, tol=num.newton_tol,
                                 u_start=float(warm[0]), q_start=warm[1:1 + n])
         else:
-            path = continuation(model, [mag], u_step=num.u_step, tol=num.newton_tol)
-        model.set(u=float(value))
+            path = continuation(model, [u_eq], u_step=num.u_step, tol=num.newton_tol)
+        model = model.at(u=float(value))
         q_eq = path.q[0][model.free]
     if model.base and warm is not None:
         y0 = warm[1 + n:]
@@ -112,7 +114,7 @@ def _sampled(spec: PointSpec, value: float, warm: np.ndarray | None):
                                          a.periods, c)
     else:
         samples, r = steady.peaks(num, model, y0, q_eq, a.t_transient, a.t_record, a.samples, c)
-    return samples, np.concatenate([[mag], q_eq, r.y]), r, model
+    return samples, np.concatenate([[u_eq], q_eq, r.y]), r, model
 
 
 def point_class(spec: PointSpec, model: Model, samples: np.ndarray, r, c: int) -> dict:

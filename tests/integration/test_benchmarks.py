@@ -70,7 +70,7 @@ def test_table1_mesh_converged():
 
 @lru_cache(maxsize=None)
 def l_pipe_u5():
-    m = cases.l_cantilever(0.5, d0=1e-3, omega=1.0)
+    m = cases.l_cantilever(0.5, u=5.0, d0=1e-3, omega=1.0)
     q = statics.continuation(m, [5.0]).q[0][m.free]
     return m, q, eigen.spectrum(m, q)
 

@@ -159,7 +159,7 @@ def _limit(data: dict, integrator: str = "rk4") -> tuple[float, float]:
     model = scene.model()
     a = scene.analyses["response"]
     q = an.common.equilibrium(scene, model, a.u, None)[model.free]
-    model.set(u=a.u)
+    model = model.at(u=a.u)
     period = 2 * math.pi / scene.excitation.omega if scene.excitation else None
     st = timestep.choose_step(model, q, None, integrator=integrator, period=period)
     return st.dt_max, st.dt

@@ -30,7 +30,7 @@ def test_fig8a_resonance_peaks(tmp_path):
     omegas = np.arange(12.0, 86.0, 0.5)
     amp = []
     for om in omegas:
-        model.set(u=5.0, omega=float(om))
+        model = model.at(u=5.0, omega=float(om))
         period = 2 * math.pi / om
         step = timestep.choose_step(model, q, period=period, integrator="hht")
         n_tr = math.ceil(8.0 / period)

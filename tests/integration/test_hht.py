@@ -23,7 +23,7 @@ def _amplitude(r, t0):
 
 def test_limit_cycle_amplitude_matches_rk4():
     """u = 8 (flutter): the cycle's peak-to-peak tip motion agrees to 1e-3 relative."""
-    m = cases.l_cantilever(0.5)
+    m = cases.l_cantilever(0.5, u=8.0)
     y0 = _start(m, 8.0)
     step = timestep.choose_step(m, y0[:m.n_free])
     rk = dynamics.simulate(m, y0, 50.0, Options(step=step, every=20 * step.dt))
@@ -37,7 +37,7 @@ def test_forced_response_matches_rk4():
     """u = 5, d0 = 0.01, omega = 30 (3rd-mode resonance): the steady forced motion, sampled 8
     times per period at the same phases, agrees with RK4 to 1 % of its peak-to-peak amplitude
     at the default 40 steps per period (phase error), and the error falls as dt^2."""
-    m = cases.l_cantilever(0.5, d0=0.01, omega=30.0)
+    m = cases.l_cantilever(0.5, u=5.0, d0=0.01, omega=30.0)
     y0 = _start(m, 5.0)
     period = 2 * np.pi / 30.0
 

@@ -65,7 +65,7 @@ def linear_response(model: Model, q: np.ndarray, omega: float, d0: float) -> np.
     """Complex amplitude X (free coordinates) of the forced linearised system about q:
     M x'' + C x' + K x = -b w_b'' with w_b = d0 sin(omega t), so x = Im(X exp(i omega t)) and
     (K - omega^2 M + i omega C) X = b d0 omega^2 (eqs. 5, 8)."""
-    model.set(u=SWEEP_U, omega=omega)
+    model = model.at(u=SWEEP_U, omega=omega)
     M, C, K = model.linearised(q)
     b = model.time_load()[model.free]
     return np.linalg.solve(K - omega**2 * M + 1j * omega * C, b * d0 * omega**2)
@@ -337,7 +337,7 @@ def default_models() -> dict[str, Model]:
     out = {"Model": l_pipe()}
     for name in ("l_pipe", "fig8a_u5_d0001"):
         model = load_scene(scenes.path(name)).model()
-        model.set(u=0.0)
+        model = model.at(u=0.0)
         out[name] = model
     return out
 
@@ -393,7 +393,7 @@ def test_straight_cantilever_at_rest_stays_at_rest_under_flow(integrator):
     pipe. Started at its static state (straight, below u_cr = 5.59) with zero rates it stays
     there."""
     model = cases.straight_cantilever(0.2)
-    model.set(u=4.0)
+    model = model.at(u=4.0)
     q = model.q0[model.free]
     y0 = np.r_[q, np.zeros(model.n_free)]
     rate = model.first_order()(0.0, y0)

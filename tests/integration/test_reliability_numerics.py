@@ -105,7 +105,7 @@ def test_undeformed_stiff_pipe_is_not_accepted_as_converged_at_small_flow(tmp_pa
     the deflected state, whose residual is then at round-off."""
     scene = load_scene(variant(tmp_path, ("Pi0 = 1e4\n", "Pi0 = 1e8\n")))
     model = scene.model()
-    model.set(u=0.25)
+    model = model.at(u=0.25)
     K, s = statics.tangent_and_scale(model, model.q0[model.free])
     start = np.abs(model.static_residual(model.q0[model.free])).max() / s
     assert start < 1e-10  # the residual test alone would stop here
@@ -144,7 +144,7 @@ def test_96_element_ucr_within_2e3_of_48_elements(tmp_path):
     path = statics.continuation(m96, [below, above], tol=s96.numerics.newton_tol)
     growth = []
     for u, q in zip(path.u, path.q):
-        m96.set(u=float(u))
+        m96 = m96.at(u=float(u))
         growth.append(eigen.spectrum(m96, q[m96.free]).growth)
     assert growth[0] < -1e-4 and growth[1] > 1e-4  # well clear of round-off (1e-7)
     assert np.all(path.relative < 1e-12)
@@ -161,7 +161,7 @@ def test_summaries_report_the_achieved_residual(tmp_path):
     assert 0 < summary["newton_residual_relative"] <= 1e-10
     recomputed = []
     for u, q in zip(arrays["u"], arrays["q"]):
-        model.set(u=float(u))
+        model = model.at(u=float(u))
         recomputed.append(np.abs(model.static_residual(q[model.free])).max())
     assert summary["newton_residual"] == pytest.approx(max(recomputed), rel=1e-12)
     st, _, _ = analyses.stability.run(scene, model, scene.analyses["stability"], tmp_path)

@@ -69,7 +69,7 @@ def test_reported_error_is_within_a_factor_3_of_the_true_error(tmp_path):
     model = scene.model()
     q = statics.equilibrium(model, u=8.0)
     y0 = dynamics.start_state(model, q[model.free], (0.0, 0.001))
-    model.set(u=8.0)
+    model = model.at(u=8.0)
     k = math.ceil(rec / RK4_DT - 1e-9)  # RK4 steps per record interval
     ref = dynamics.simulate(model, y0, float(t[-1]) + rec, stepping.Options(
         method="rk4", dt=rec / k, record_from=float(t[0]), every=rec))

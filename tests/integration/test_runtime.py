@@ -28,7 +28,7 @@ def test_static_path_reaches_u12_and_satisfies_eq7():
     assert path.u[-1] == 12.0
     assert np.all(path.residual <= 1e-10)
     for u, q in zip(path.u, path.q):  # re-evaluate the residual independently of Newton
-        m.set(u=float(u))
+        m = m.at(u=float(u))
         assert np.abs(m.static_residual(q[m.free])).max() <= 1e-10
 
 
@@ -48,7 +48,7 @@ def test_continuation_needs_small_steps_and_adapts():
     """A single jump of 1 in u fails near u = 9..11 (docs/model.md, "Static continuation");
     the adaptive continuation gets there from a coarse requested step by halving."""
     m, path = l_path()
-    m.set(u=11.0)
+    m = m.at(u=11.0)
     with pytest.raises(ComputationError, match="Newton did not converge"):
         statics.newton(m, path.q[np.searchsorted(path.u, 9.0)][m.free], max_iter=8)
     fine = statics.continuation(m, [12.0], u_step=2.0)
@@ -83,14 +83,14 @@ def test_gauss_quadrature_converges():
         m = Model(paper_l_pipe(4), (Support(0, "clamped"),), Parameters(beta=0.5, Pi0=1e4),
                   flow=True, gauss_points=n)
         q = statics.continuation(m, [7.0]).q[0][m.free]
-        w[n] = eigen.spectrum(m, q).w[:6]
+        w[n] = eigen.spectrum(m, q, u=7.0).w[:6]
     d = {n: np.abs(w[n] - w[7]).max() / np.abs(w[7]).max() for n in (3, 4, 5)}
     assert d[3] > d[4] > d[5]
     assert d[5] < 1e-6
 
 
 def _flutter_run(u: float, t_end: float):
-    m = cases.l_cantilever(0.5)
+    m = cases.l_cantilever(0.5, u=u)
     q = statics.continuation(m, [u]).q[0][m.free]
     y0 = np.r_[dynamics.tip_perturbation(m, q, (0.0, 1e-3)), np.zeros(m.n_free)]
     step = timestep.choose_step(m, y0[:m.n_free])
@@ -122,7 +122,7 @@ def test_rk4_above_critical_settles_on_a_limit_cycle():
 
 def test_rk4_step_limit_and_refusal():
     m = cases.l_cantilever(0.5)
-    m.set(u=5.0)
+    m = m.at(u=5.0)
     q = m.q0[m.free]
     s = timestep.choose_step(m, q)
     # docs/model.md, "Stiffness and the RK4 step"
@@ -135,7 +135,7 @@ def test_rk4_step_limit_and_refusal():
 
 def test_blow_up_is_reported():
     m = cases.l_cantilever(0.5)
-    m.set(u=5.0)
+    m = m.at(u=5.0)
     q = m.q0[m.free]
     s = timestep.choose_step(m, q)
     bad = timestep.StepChoice(1.5 * s.dt_max, s.dt_max, s.rho, s.stiffness, "forced")
@@ -145,7 +145,7 @@ def test_blow_up_is_reported():
 
 def test_forced_step_divides_the_period():
     m = cases.l_cantilever(0.5, d0=1e-3, omega=17.5)
-    m.set(u=5.0)
+    m = m.at(u=5.0)
     period = 2 * np.pi / 17.5
     s = timestep.choose_step(m, m.q0[m.free], period=period)
     assert abs(period / s.dt - round(period / s.dt)) < 1e-9 and s.dt <= s.dt_max

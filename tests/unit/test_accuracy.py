@@ -139,7 +139,7 @@ def test_static_estimate_is_honest_on_the_l_pipe():
 def _forced(per_segment: int = 1):
     m = l_pipe(per_segment, d0=0.01, omega=17.5)
     q = statics.continuation(m, [5.0]).q[0][m.free]
-    m.set(u=5.0)
+    m = m.at(u=5.0)
     return m, np.concatenate([q, np.zeros(m.n_free)]), 2 * math.pi / 17.5
 
 
@@ -167,7 +167,7 @@ def test_response_estimate_flags_parting_and_withholds_late_pointwise_errors():
     at dt and dt/2 part near t = 2."""
     m = l_pipe(1, d0=0.05, omega=70.5)
     q = statics.continuation(m, [5.0]).q[0][m.free]
-    m.set(u=5.0)
+    m = m.at(u=5.0)
     y0 = np.concatenate([q, np.zeros(m.n_free)])
     T = 2 * math.pi / 70.5
     est = acc.response_estimate(m, y0, 12.0, 0.0, integrator="rk4", period=T,
@@ -192,7 +192,7 @@ def test_newton_tip_error_is_the_tip_error_of_a_perturbed_equilibrium():
     q = statics.continuation(m, [3.0]).q[0]
     dq = np.zeros_like(q)
     dq[m.free] = 1e-6 * np.random.default_rng(1).standard_normal(m.n_free)
-    m.set(u=1.0)
+    m = m.at(u=1.0)
     est = acc.newton_tip_error(m, [3.0], q + dq)[0]
     true = np.abs(m.tip(q + dq) - m.tip(q))
     np.testing.assert_allclose(est, true, rtol=1e-2)

@@ -43,7 +43,7 @@ def test_equilibria_follow_the_requested_order_and_depend_on_u_squared():
     ref = analyses.common.equilibria(model, [1.0, 3.0])
     np.testing.assert_array_equal(q[0], q[1])  # K_u is quadratic in u
     np.testing.assert_allclose(q[[2, 0]], ref, rtol=0, atol=1e-12)
-    assert model.params.u == 3.0  # left at the last entry
+    assert model.params.u == 0.0  # not changed
 
 
 def test_extrema_keep_the_last_maxima_and_minima():

@@ -86,20 +86,23 @@ def test_scene_run_returns_typed_results_equal_to_the_folder_run(tmp_path):
     assert case.title.startswith("Paper L-pipe")
 
 
-def test_model_without_flow_accepts_u_later_and_at_restores():
-    """A model built for u = 0 (no flow kernels) takes set(u=...) by switching the flow
-    kernels on: its spectrum then equals a flow model's; Model.at changes u for a block only."""
+def test_model_at_is_a_new_model_with_the_variant_of_its_parameters():
+    """A model built for u = 0 (no flow kernels) stays as it is: ``at(u=3)`` is a new model
+    on the flow kernels, whose spectrum equals that of a model built with flow; ``at(u=0)``
+    of it is back on the plain kernels; a model built with flow=True keeps them at u = 0."""
     pipe, sup = paper_l_pipe(2), (Support(0, "clamped"),)
     plain = Model(pipe, sup, Parameters(beta=0.5, Pi0=1e4))
     flow = Model(pipe, sup, Parameters(beta=0.5, Pi0=1e4, u=3.0), flow=True)
     assert not plain.flow
     q = statics.equilibrium(plain, u=3.0)
-    assert plain.params.u == 0.0 and plain.flow  # u back to 0, kernels now with flow
+    assert plain.params.u == 0.0 and not plain.flow  # unchanged
     np.testing.assert_allclose(q, statics.equilibrium(flow, u=3.0), rtol=0, atol=1e-12)
-    with plain.at(u=3.0):
-        assert plain.params.u == 3.0
-        w = eigen.spectrum(plain, q[plain.free]).w
-    assert plain.params.u == 0.0
-    np.testing.assert_allclose(w, eigen.spectrum(flow, q[flow.free]).w, rtol=1e-12)
-    plain.set(u=1.0)  # the old refusal ("built without flow kernels") is gone
-    assert plain.params.u == 1.0
+    at3 = plain.at(u=3.0)
+    assert at3.params.u == 3.0 and at3.flow and plain.params.u == 0.0 and not plain.flow
+    assert at3.mass() is plain.mass() or np.array_equal(at3.mass(), plain.mass())
+    np.testing.assert_allclose(eigen.spectrum(at3, q[at3.free]).w,
+                               eigen.spectrum(flow, q[flow.free]).w, rtol=1e-12)
+    assert not at3.at(u=0.0).flow  # the variant follows the parameters
+    assert flow.at(u=0.0).flow  # built with flow=True: kept
+    assert plain.at() is plain and plain.at(u=None) is plain
+    assert plain.at(omega=2.0).params.omega == 2.0 and plain.params.omega == 0.0

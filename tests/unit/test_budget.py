@@ -41,7 +41,7 @@ def test_rk4_step_rule_matches_the_runtime(tmp_path, per):
     timestep.choose_step takes (0.8 of the limit) within 3 %, at 12 and 48 elements."""
     scene = l_pipe(tmp_path, per)
     model = scene.model()
-    model.set(u=8.0)
+    model = model.at(u=8.0)
     actual = timestep.choose_step(model, model.q0[model.free]).dt
     assert budget._mesh(scene).rk4_dt() == pytest.approx(actual, rel=0.03)
 
@@ -76,7 +76,7 @@ def test_dense_matrix_counts_bound_the_measured_peaks(tmp_path):
     matrices, stays within the counts the estimate uses (48 elements)."""
     scene = l_pipe(tmp_path, 16)
     model = scene.model()
-    model.set(u=5.0)
+    model = model.at(u=5.0)
     q = model.q0[model.free]
     dense = 8.0 * model.pipe.n_coords ** 2
     peaks = {}
@@ -180,7 +180,7 @@ def test_tolerance_runs_and_error_estimates_are_costed(tmp_path):
     cost = {c.name: c for c in budget.estimate(scene).costs}["response"]
     model = scene.model()
     q = analyses.common.equilibrium(scene, model, 8.0, None)[model.free]
-    model.set(u=8.0)
+    model = model.at(u=8.0)
     y0 = dynamics.start_state(model, q, (0.0, 1e-3))
     t0 = time.process_time()
     dynamics.simulate(model, y0, 50.0, Options(method="genalpha", tolerance=1e-3,

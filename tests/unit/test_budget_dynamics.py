@@ -72,11 +72,11 @@ def test_an_exponent_costs_what_it_does():
     y0 = dynamics.start_state(model, q, (0.0, 1e-3))
     import scipy.stats  # noqa: F401 (lyapunov.from_logs imports it at its first call: 1 s, not costed)
 
-    with model.at(u=5.0):
-        step = timestep.choose_step(model, q)
-        t0 = time.process_time()
-        lyapunov.lyapunov(model, y0, 2.0, step=step, renorm=classify.renorm_interval(model, 2.0))
-        measured = time.process_time() - t0
+    model = model.at(u=5.0)
+    step = timestep.choose_step(model, q)
+    t0 = time.process_time()
+    lyapunov.lyapunov(model, y0, 2.0, step=step, renorm=classify.renorm_interval(model, 2.0))
+    measured = time.process_time() - t0
     assert budget.rk4_step(sc) == pytest.approx(step.dt, rel=0.2)
     estimated, steps = budget._mesh(sc).benettin(2.0)
     assert steps == pytest.approx(2.0 / step.dt, rel=0.2)

@@ -197,7 +197,7 @@ def test_limit_cycle_secant_predictor_and_a_point_against_shooting():
     assert p.iterations <= 8, f"{p.iterations} corrector iterations (clean 8)"
 
     q = statics.equilibrium(m, u=p.u)
-    m.set(u=p.u)
+    m = m.at(u=p.u)
     r = dynamics.simulate(m, dynamics.start_state(m, q[m.free], (0.0, 0.03)), 30.0,
                           stepping.Options(record_from=29.0))
     orbit = shooting.shoot(m, r.y, period=p.period * 1.01)

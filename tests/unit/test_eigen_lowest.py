@@ -42,7 +42,7 @@ def _compare(model, q_free, count: int) -> None:
 def test_lowest_equals_dense_l_pipe(u):
     scene, model = _model("l_pipe.toml")
     q = an.common.equilibrium(scene, model, u, None)
-    model.set(u=u)
+    model = model.at(u=u)
     _compare(model, q[model.free], 6)
 
 
@@ -50,7 +50,7 @@ def test_lowest_equals_dense_l_pipe(u):
 def test_lowest_equals_dense_straight_cantilever(u):
     scene, model = _model("fig7a_straight_u3p6.toml")
     q = an.common.equilibrium(scene, model, u, None)
-    model.set(u=u)
+    model = model.at(u=u)
     _compare(model, q[model.free], 4)
 
 
@@ -71,7 +71,7 @@ def test_stability_scan_l_pipe():
     assert abs(st.omega_cr - 11.6576) <= 1e-3
     # the tracked branches are the dense solve's lowest modes at every grid point
     for u, q, w in zip(st.u[::12], st.q[::12], st.w[::12]):
-        model.set(u=float(u))
+        model = model.at(u=float(u))
         dense = eigen.spectrum(model, q[model.free])
         for x in w:
             assert np.min(np.abs(dense.w - x)) <= AGREE * abs(x)

@@ -66,7 +66,7 @@ out = {"module": ancfpipe.__file__, "parameters": [n for n, _, _ in _core.parame
 for name, pipe in (("straight", straight_pipe(1.0, 8)), ("l_pipe", paper_l_pipe(4))):
     m = Model(pipe, (Support(0, "clamped"),), Parameters(beta=0.2))
     w0 = eigen.spectrum(m, m.q0[m.free]).w
-    m.set(kf=kf)
+    m = m.at(kf=kf)
     w = eigen.spectrum(m, m.q0[m.free]).w
     out[name] = {"w0": w0.real.tolist(), "w": w.real.tolist(), "imag": float(abs(w.imag).max())}
 
@@ -76,9 +76,9 @@ modes = eigen.spectrum(m, m.q0[m.free], with_modes=True).modes.real[m.free]
 modes /= abs(modes).max(axis=0)
 q = m.q0[m.free] + 1e-2 * (modes[:, 0] + modes[:, 1])  # bending: no stiff axial forces
 y = np.r_[q, 1e-2 * modes[:, 2]]
-m.set(u=3.0)
+m = m.at(u=3.0)
 r0, f0 = m.static_residual(q), m.first_order()(0.3, y)
-m.set(kf=kf)
+m = m.at(kf=kf)
 r1, f1 = m.static_residual(q), m.first_order()(0.3, y)
 expect = kf * (m.mass() @ (m.full(q) - m.q0))[m.free]  # the foundation force kf M (q - q0)
 scale = abs(r0).max() + abs(expect).max()
@@ -88,7 +88,7 @@ scale = abs(f0).max() + abs(accel).max()
 out["rhs"] = [float(max(abs(f1[:n] - f0[:n]).max(), abs(f1[n:] - f0[n:] - accel).max())
                     / scale), float(abs(accel).max() / scale)]
 
-m.set(u=0.0)
+m = m.at(u=0.0)
 spec = eigen.spectrum(m, m.q0[m.free])
 y0 = np.r_[m.q0[m.free] + 1e-4 * modes[:, 0], np.zeros(n)]
 out["w1"] = float(spec.w[0].real)
@@ -120,7 +120,7 @@ out = {"module": ancfpipe.__file__, "parameters": [n for n, _, _ in _core.parame
 for name, pipe in (("straight", straight_pipe(1.0, 8)), ("l_pipe", paper_l_pipe(4))):
     m = Model(pipe, (Support(0, "clamped"),), Parameters(beta=0.2))
     w0 = eigen.spectrum(m, m.q0[m.free]).w
-    m.set(cf=cf)
+    m = m.at(cf=cf)
     w = eigen.spectrum(m, m.q0[m.free]).w
     out[name] = {"w0": w0.real.tolist(), "re": w.real.tolist(), "im": w.imag.tolist()}
 m = Model(straight_pipe(1.0, 8), (Support(0, "clamped"),), Parameters(beta=0.2, extra=(("cf", cf),)))

@@ -129,7 +129,7 @@ def test_weakly_forced_coarse_pipe_follows_its_linear_frequency_response():
     y_eq = np.r_[q, np.zeros(n)]
     amps = []
     for p in branch.points:
-        m.set(omega=p.p)
+        m = m.at(omega=p.p)
         rhs = m.first_order()
         ts = np.arange(64) * 2 * math.pi / p.p / 64
         g = np.array([rhs(t, y_eq) for t in ts])
@@ -171,7 +171,7 @@ def test_period_doubling_of_the_forced_l_pipe_is_located_and_confirmed_by_runs()
     assert not any(p.floquet["stable"] for p in branch.points if p.p > w + 1e-6)
     for target, period in ((w - 0.3, 1), (w + 0.4, 2)):
         p = min(branch.points, key=lambda p: abs(p.p - target))
-        m.set(omega=p.p)
+        m = m.at(omega=p.p)
         y0 = p.y0 + 1e-2 * np.r_[np.zeros(m.n_free), np.ones(m.n_free)]  # off the orbit
         verdict, _ = steady_motion(m, y0, 150.0, 20 * 2 * math.pi / p.p, 5.0)
         assert verdict["poincare"]["clusters"] == period, verdict["reason"]

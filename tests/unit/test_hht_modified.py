@@ -24,7 +24,7 @@ def forced():
     scene = load_scene(SCENES / "fig8a_u5_d0001.toml")
     model = scene.model()
     q = an.common.equilibrium(scene, model, 5.0, None)[model.free]
-    model.set(u=5.0, omega=17.5)
+    model = model.at(u=5.0, omega=17.5)
     return scene, model, q, dynamics.start_state(model, q, (0.0, 1e-3))
 
 
@@ -79,7 +79,7 @@ def test_a_stalled_first_step_is_retried_from_constant_displacement():
     scene = load_scene(SCENES / "fig7a_straight_u3p6.toml")
     model = scene.model()
     q = an.common.equilibrium(scene, model, 3.6, None)[model.free]
-    model.set(u=3.6, omega=50.25)
+    model = model.at(u=3.6, omega=50.25)
     y0 = dynamics.start_state(model, q, (0.0, 1e-3))
     h = timestep.step_for(scene.numerics, model, q, None, 2 * math.pi / 50.25).dt
     options = Options(method="hht", hht_alpha=HHT_ALPHA, dt=h, watch=(0,))

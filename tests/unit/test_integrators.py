@@ -32,7 +32,7 @@ def _start(model, u, dtip=(0.0, 1e-3)):
 @pytest.fixture(scope="module")
 def limit_cycle():
     m = l_pipe()
-    m.set(u=8.0)
+    m = m.at(u=8.0)
     return m, _start(m, 8.0)
 
 
@@ -192,7 +192,7 @@ def test_tolerance_met_on_forced_case():
     28 strobe samples within 1e-3 (relative to the range) of RK4 at dt = 2e-4, and the
     estimates within a factor 3 of those true errors."""
     m = l_pipe(d0=0.01, omega=17.5)
-    m.set(u=5.0)
+    m = m.at(u=5.0)
     y0 = _start(m, 5.0)
     period = 2 * math.pi / 17.5
     kw = dict(record_from=30.0, period=period)
@@ -256,7 +256,7 @@ def test_fixed_steps_start_from_a_n_and_96_elements_step():
     stiff modes' alternating accelerations after the tip perturbation."""
     m = Model(paper_l_pipe(32), (Support(0, "clamped"),), Parameters(beta=0.5, Pi0=1e4),
               flow=True)
-    m.set(u=8.0)
+    m = m.at(u=8.0)
     y0 = _start(m, 8.0)
     fo = m.first_order()
     step = timestep.choose_step(m, y0[:m.n_free], integrator="genalpha")
@@ -277,7 +277,7 @@ def test_newton_retries_from_constant_displacement_after_a_release():
     which retries so too."""
     m = Model(paper_l_pipe(48), (Support(0, "clamped"),), Parameters(beta=0.5, Pi0=1e4),
               flow=True)
-    m.set(u=8.0)
+    m = m.at(u=8.0)
     y0 = _start(m, 8.0)
     assert np.abs(m.first_order()(0.0, y0)[m.n_free:]).max() > 1e4
     step = timestep.choose_step(m, y0[:m.n_free], integrator="hht")

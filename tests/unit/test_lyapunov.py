@@ -111,7 +111,7 @@ def test_l_pipe_chaotic_and_period_1_exponents():
     y0 = np.r_[q, np.zeros(m.n_free)]
     chaos, _, _ = lyapunov(m, y0, 50.0, transient=50.0)
     assert chaos.sign(0) == 1
-    m.set(omega=17.5)
+    m = m.at(omega=17.5)
     periodic, _, _ = lyapunov(m, y0, 10.0, transient=20.0)
     assert periodic.sign(0) == -1 and periodic.largest < -1.0
 

@@ -82,11 +82,12 @@ def test_equilibrium_stability_near_u_cr_from_floquet_and_eigen():
     for du, stable in ((-0.005, True), (0.005, False)):
         u = st.u_cr + du
         q = continuation(m, [u]).q[0][m.free]
-        growth = eigen.spectrum(m, q).growth
+        at_u = m.at(u=u)
+        growth = eigen.spectrum(at_u, q).growth
         assert (growth < 0) == stable
         y = np.r_[q, np.zeros(m.n_free)]
-        steps = math.ceil(T / choose_step(m, q).dt)
-        yT, Phi = period_map(m, y, 0.0, T, steps)
+        steps = math.ceil(T / choose_step(at_u, q).dt)
+        yT, Phi = period_map(at_u, y, 0.0, T, steps)
         assert np.abs(yT - y).max() < 1e-9  # a fixed point
         verdict = floquet(np.linalg.eigvals(Phi), autonomous=False)
         assert verdict["stable"] == stable

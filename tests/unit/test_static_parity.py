@@ -32,32 +32,30 @@ def test_the_generated_flag_holds_for_the_compiled_kernels():
     assert m.static_even_in_u
     rng = np.random.default_rng(5)
     q = m.q0[m.free] + 1e-2 * rng.standard_normal(m.n_free)
-    with m.at(u=5.0):
-        plus = m.static_residual(q)
-    with m.at(u=-5.0):
-        minus = m.static_residual(q)
+    plus = m.at(u=5.0).static_residual(q)
+    minus = m.at(u=-5.0).static_residual(q)
     assert np.abs(plus - minus).max() <= 1e-13 * np.abs(plus).max()
 
 
 def test_path_solves_at_the_signed_u_where_the_flag_is_not_set(monkeypatch):
     """Without the flag the negative velocities are continued downwards from 0 and solved at
     the signed u: on the paper's (even) model they land on the mirrored equilibria, solved
-    independently (to the Newton tolerance), and the model is left at the last u."""
+    independently (to the Newton tolerance), and the model is not changed."""
     m = l_pipe()
     us = [3.0, -3.0, 0.0, -6.0, 6.0]
     mirrored = statics.path(m, us)
-    assert m.params.u == 6.0
+    assert m.params.u == 0.0
     monkeypatch.setattr(Model, "static_even_in_u", property(lambda self: False))
     signed = statics.path(m, us)
-    assert m.params.u == 6.0
+    assert m.params.u == 0.0
     np.testing.assert_array_equal(signed.u, us)
     assert np.all(signed.relative <= 1e-10)
     np.testing.assert_allclose(signed.q, mirrored.q, rtol=0, atol=1e-9)
     np.testing.assert_array_equal(signed.q[[0, 4]], mirrored.q[[0, 4]])  # u >= 0: same path
     for u, q in zip(us, signed.q):  # each row is an equilibrium at its own signed u
-        with m.at(u=u):
-            r = m.static_residual(q[m.free])
-            assert np.abs(r).max() <= 1e-10 * statics.tangent_and_scale(m, q[m.free])[1]
+        at_u = m.at(u=u)
+        r = at_u.static_residual(q[m.free])
+        assert np.abs(r).max() <= 1e-10 * statics.tangent_and_scale(at_u, q[m.free])[1]
     assert signed.steps > mirrored.steps  # the negative branch was continued on its own
 
 
@@ -65,7 +63,7 @@ def test_continuation_goes_down_when_every_target_is_below_the_start():
     m = l_pipe()
     down = statics.continuation(m, [-2.0, -1.0])
     np.testing.assert_array_equal(down.u, [-1.0, -2.0])  # in the order reached from 0
-    assert m.params.u == -2.0
+    assert m.params.u == 0.0  # not changed
     up = statics.continuation(m, [1.0, 2.0])
     np.testing.assert_allclose(down.q, up.q, rtol=0, atol=1e-9)
     with pytest.raises(ValueError, match="targets must be >= u_start"):

@@ -28,7 +28,7 @@ def test_implicit_step_is_the_dense_rule(l_pipe, u, period):
     from the dense spectrum (to its round-off), and |lambda|max estimated within 5 %."""
     scene, model = l_pipe
     q = an.common.equilibrium(scene, model, u, None)[model.free]
-    model.set(u=u)
+    model = model.at(u=u)
     dense = eigen.spectrum(model, q)
     fast = float(np.sort(np.abs(dense.w))[3])
     if period is not None:
@@ -50,7 +50,7 @@ def test_rk4_step_limit_is_the_stability_boundary(l_pipe):
     has |R| > 1 (the bisection's 60 halvings resolve h to far better than that)."""
     scene, model = l_pipe
     q = an.common.equilibrium(scene, model, 5.0, None)[model.free]
-    model.set(u=5.0)
+    model = model.at(u=5.0)
     lam = eigen.spectrum(model, q).lam
     h = timestep.rk4_step_limit(lam)
     stiff = lam[np.abs(lam) >= 0.05 * np.abs(lam).max()]

@@ -36,7 +36,7 @@ def release():
     model = ancfpipe.load(L_PIPE).model()
     q = statics.equilibrium(model, u=U)
     y0 = dynamics.start_state(model, q[model.free], RELEASE)
-    model.set(u=U)
+    model = model.at(u=U)
     refs = []
     for dt in (1e-4, 2e-4):
         r = dynamics.simulate(model, y0, T_END + 0.01,

@@ -75,6 +75,7 @@ def test_benettin_logs_at_an_equilibrium_are_the_rk4_growth_factors():
     m = Model(paper_l_pipe(4), (Support(0, "clamped"),), Parameters(beta=0.5, Pi0=1e4),
               flow=True)
     q = continuation(m, [5.0]).q[0][m.free]
+    m = m.at(u=5.0)
     n, dt, steps = m.n_free, 2e-4, 20
     y = np.r_[q, np.zeros(n)]
     v = _core.Variational(m.first_order())
