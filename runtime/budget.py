@@ -271,7 +271,7 @@ def _mesh(scene: Scene) -> _Mesh:
     pipe = scene.pipe_given
     total = float(pipe.element_length.sum())
     return _Mesh(int(pipe.n_elements), float(pipe.element_length.min()) / total,
-                 int(scene.numerics.gauss_points), float(scene.dimensionless().Pi0))
+                 int(scene.numerics.gauss_points), float(scene.params().Pi0))
 
 
 def _elements_key(scene: Scene) -> str:

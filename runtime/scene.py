@@ -21,17 +21,15 @@ from .defaults import Numerics
 from .errors import InputError
 from .geometry import MAX_HEADING, Arc, Pipe, Segment, Straight, build_pipe
 from .integrators import check_adaptive
-from .model import TERM_PARAMETERS
-from .scene_types import (  # noqa: F401 (ScaledParameters: re-exported with the others)
+from .model import TERM_PARAMETERS, Parameters
+from .scene_types import (  # noqa: F401 (re-exported with the others)
     Analysis,
     BifurcationAnalysis,
     ContinuationAnalysis,
     Excitation,
     GeometrySpec,
     ModesAnalysis,
-    ParametersTable,
     ResponseAnalysis,
-    ScaledParameters,
     Scene,
     StabilityAnalysis,
     StaticAnalysis,
@@ -111,7 +109,7 @@ def _check_unit_length(pipe: Pipe, source: str | None) -> None:
         )
 
 
-def _parameters(top: _Table) -> ParametersTable | Physical:
+def _parameters(top: _Table) -> Parameters | Physical:
     has_dimless, has_phys = top.has("parameters"), top.has("physical")
     if has_dimless == has_phys:
         problem = "both are given" if has_dimless else "neither is given"
@@ -125,7 +123,8 @@ def _parameters(top: _Table) -> ParametersTable | Physical:
                         fix="beta = M/(M+m) is the fluid mass fraction, in [0, 1)")
         extra = tuple((name, t.number(name)) for name in sorted(TERM_PARAMETERS)
                       if t.has(name))
-        return ParametersTable(beta, t.number("Pi0", gt=0.0), t.number("u", 0.0), extra)
+        return Parameters(u=t.number("u", 0.0), beta=beta, Pi0=t.number("Pi0", gt=0.0),
+                          extra=extra)
     t = top.table("physical", ("E", "rho_pipe", "rho_fluid", "d_outer", "d_inner", "U"))
     values = [t.number(k) for k in ("E", "rho_pipe", "rho_fluid", "d_outer", "d_inner")]
     try:

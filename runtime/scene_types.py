@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import KW_ONLY, dataclass
+from dataclasses import KW_ONLY, dataclass, replace
 from typing import Union
 
 import numpy as np
@@ -29,9 +29,7 @@ __all__ = [
     "GeometrySpec",
     "ModesAnalysis",
     "Numerics",
-    "ParametersTable",
     "ResponseAnalysis",
-    "ScaledParameters",
     "Scene",
     "StabilityAnalysis",
     "StaticAnalysis",
@@ -71,46 +69,6 @@ class GeometrySpec:
     heading: float
     segments: tuple[Segment, ...]
     end: tuple[float, float] | None
-
-
-@dataclass(frozen=True)
-class ParametersTable:
-    """The [parameters] table as given: the paper's dimensionless groups (the kernels' bound
-    parameter vector is ancfpipe.model.Parameters, built from this by Scene.model()).
-
-    Attributes:
-        beta: Mass ratio M / (M + m), 0 <= beta < 1.
-        Pi0: Slenderness A_p L^2 / I, > 0.
-        u: Dimensionless flow velocity.
-        extra: Parameters of terms added in derive/ (model.TERM_PARAMETERS), as
-            ((name, value), ...) in name order; empty for the paper's model.
-    """
-
-    beta: float
-    Pi0: float
-    u: float
-    extra: tuple[tuple[str, float], ...] = ()
-
-
-@dataclass(frozen=True)
-class ScaledParameters:
-    """Dimensionless groups of a scene and its scales.
-
-    Attributes:
-        beta: Mass ratio.
-        Pi0: Slenderness.
-        u: Flow velocity.
-        length: Length scale (m for physical scenes, 1.0 for dimensionless ones).
-        time_scale: T0 (s) for physical scenes, None for dimensionless ones.
-        physical: Full conversion data for physical scenes, else None.
-    """
-
-    beta: float
-    Pi0: float
-    u: float
-    length: float
-    time_scale: float | None
-    physical: Dimensionless | None
 
 
 @dataclass(frozen=True)
@@ -286,7 +244,9 @@ class Scene:
         geometry: The [geometry] table as given.
         pipe_given: The pipe in the scene's length unit (m for physical scenes).
         supports: Supports; "start" is node 0, "end" the tip node.
-        parameters: ParametersTable (dimensionless scene) or Physical (physical scene).
+        parameters: The [parameters] table as model.Parameters (beta, Pi0, u and any term's
+            parameters; no excitation) or the [physical] table (Physical). ``params()`` is
+            the one parameter set of the model, either way.
         excitation: Base excitation, or None.
         analyses: Analyses present, by name, in file order.
         numerics: Numerical settings.
@@ -298,7 +258,7 @@ class Scene:
     geometry: GeometrySpec
     pipe_given: Pipe
     supports: tuple[Support, ...]
-    parameters: ParametersTable | Physical
+    parameters: Parameters | Physical
     excitation: Excitation | None
     analyses: Mapping[str, Analysis]
     numerics: Numerics
@@ -320,13 +280,29 @@ class Scene:
             return self.pipe_given.scaled(1.0 / self.length_scale)
         return self.pipe_given
 
-    def dimensionless(self) -> ScaledParameters:
-        """Return beta, Pi0, u and the scales of the scene."""
+    def conversion(self) -> Dimensionless | None:
+        """The physical scene's conversion (the groups, EI, masses, the time scale T0 in s),
+        None for a dimensionless scene."""
         if isinstance(self.parameters, Physical):
-            d = to_dimensionless(self.parameters, self.length_scale)
-            return ScaledParameters(d.beta, d.Pi0, d.u, d.length, d.time_scale, d)
-        p = self.parameters
-        return ScaledParameters(p.beta, p.Pi0, p.u, 1.0, None, None)
+            return to_dimensionless(self.parameters, self.length_scale)
+        return None
+
+    @property
+    def time_scale(self) -> float | None:
+        """T0 in s (physical time t = T0 tau) for physical scenes, None for dimensionless."""
+        d = self.conversion()
+        return None if d is None else d.time_scale
+
+    def params(self) -> Parameters:
+        """The scene's parameters, keyed by the generated names: the dimensionless groups
+        (from [parameters], or converted from [physical]) and the excitation (d0, omega,
+        direction; none: d0 = 0)."""
+        d = self.conversion()
+        p = self.parameters if d is None else Parameters(u=d.u, beta=d.beta, Pi0=d.Pi0)
+        exc = self.excitation
+        if exc is None:
+            return p
+        return replace(p, d0=exc.d0, omega=exc.omega, direction=exc.vector())
 
     def dofmap(self) -> DofMap:
         """Return the DofMap of the dimensionless pipe and the supports."""
@@ -341,7 +317,7 @@ class Scene:
 
 def needs_flow(scene: Scene) -> bool:
     """True if any analysis of the scene runs at u != 0 or scans u (flow kernels needed)."""
-    base_u = scene.dimensionless().u
+    base_u = scene.params().u
     for a in scene.analyses.values():
         if isinstance(a, StabilityAnalysis):
             return True
@@ -364,14 +340,10 @@ def _build_model(scene: Scene) -> Model:
     Returns:
         The Model at the scene's u (0 without flow kernels) and excitation.
     """
-    d = scene.dimensionless()
     flow = needs_flow(scene)
-    exc = scene.excitation
-    params = Parameters(
-        u=d.u if flow else 0.0, beta=d.beta, Pi0=d.Pi0,
-        d0=exc.d0 if exc else 0.0, omega=exc.omega if exc else 0.0,
-        direction=exc.vector() if exc else (1.0, 0.0),
-        extra=getattr(scene.parameters, "extra", ()),
-    )
-    return Model(scene.pipe(), scene.supports, params, flow=flow, base=exc is not None,
+    params = scene.params()
+    if not flow:
+        params = replace(params, u=0.0)
+    return Model(scene.pipe(), scene.supports, params, flow=flow,
+                 base=scene.excitation is not None,
                  gauss_points=scene.numerics.gauss_points)

@@ -54,7 +54,7 @@ def equilibrium(scene: Scene, model: Model, u: float, progress: Progress | None)
 
 def scene_u(scene: Scene, model: Model) -> float:
     """The scene's own u (0 for a model without flow kernels)."""
-    return scene.dimensionless().u if model.flow else 0.0
+    return scene.params().u if model.flow else 0.0
 
 
 def tip_is_free(model: Model) -> bool:

@@ -90,7 +90,7 @@ def _forced_continuation(scene: Scene, model: Model, a, outdir: Path,
     ``steps_per_period``, ``u``, ``d0``. Arrays: ``omega``, ``amplitude``, ``stable``,
     ``y0``, ``multipliers``. Plots: the branch and the multipliers of its first and last
     points."""
-    u = scene.dimensionless().u  # needs_flow does not look at a continuation
+    u = scene.params().u  # needs_flow does not look at a continuation
     q_eq = equilibrium(scene, model, u, progress)[model.free]
     model = model.at(u=u)  # the flow kernels where u != 0
     if progress is not None:

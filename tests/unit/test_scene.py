@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 import tomllib
 from ancfpipe.errors import InputError
+from ancfpipe.model import Parameters
 from ancfpipe.scene import (
     MIN_GAUSS_POINTS,
     BifurcationAnalysis,
     ModesAnalysis,
     Numerics,
-    ParametersTable,
     ResponseAnalysis,
     StabilityAnalysis,
     StaticAnalysis,
@@ -98,7 +98,8 @@ def test_valid_scene(tmp_path):
     assert pipe.n_elements == 12
     np.testing.assert_allclose(pipe.nodes[-1, :2], [R + 1 / 3, -(1 / 3 + R)], rtol=0, atol=1e-9)
     assert scene.supports == (Support(0, "clamped"), Support(12, "free"))
-    assert scene.parameters == ParametersTable(beta=0.5, Pi0=1e4, u=5.0)
+    assert scene.parameters == Parameters(beta=0.5, Pi0=1e4, u=5.0)
+    assert scene.params() == Parameters(beta=0.5, Pi0=1e4, u=5.0, d0=0.01, omega=17.5)
     assert scene.excitation.d0 == 0.01 and scene.excitation.omega == 17.5
     assert scene.excitation.vector() == (1.0, 0.0)
     assert list(scene.analyses) == ["static", "modes", "stability", "response", "bifurcation"]
@@ -116,8 +117,7 @@ def test_valid_scene(tmp_path):
     assert values.size == 200
     np.testing.assert_allclose(values[[0, -1]], [0.5, 100.0], rtol=0, atol=1e-12)
     assert scene.numerics.gauss_points == 5 and scene.numerics.newton_tol == 1e-10
-    scaled = scene.dimensionless()
-    assert (scaled.beta, scaled.Pi0, scaled.u, scaled.length) == (0.5, 1e4, 5.0, 1.0)
+    assert scene.length_scale == 1.0 and scene.time_scale is None and scene.conversion() is None
     assert scene.dofmap().fixed.tolist() == [0, 1, 2, 3]
 
 
@@ -129,7 +129,7 @@ def test_defaults_ints_for_floats_and_intermediate_supports():
     data["numerics"] = {"gauss_points": 4, "dt": 0.01, "u_step": 0.5}
     data["analysis"] = {"stability": {"u_max": 4}, "response": {"t_end": 10}}
     scene = parse_scene(data)
-    assert scene.parameters == ParametersTable(beta=0.0, Pi0=10000.0, u=0.0)
+    assert scene.parameters == Parameters(beta=0.0, Pi0=10000.0, u=0.0)
     assert scene.supports == (Support(0, "pinned"), Support(12, "free"), Support(8, "pinned"))
     np.testing.assert_allclose(scene.pipe().nodes[4], [0.0, -1 / 3, 0.0, -1.0], rtol=0, atol=1e-9)
     assert scene.analyses["stability"].u_step == 0.5
@@ -144,8 +144,9 @@ def test_physical_scene():
     np.testing.assert_allclose(scene.pipe().total_length, 1.0, rtol=1e-14, atol=0)
     np.testing.assert_allclose(scene.pipe().nodes[-1, :2], [(0.127 + 0.9) / L, -(0.9 + 0.127) / L],
                                rtol=1e-14, atol=0)
-    scaled = scene.dimensionless()
-    np.testing.assert_allclose(scaled.length, L, rtol=1e-14, atol=0)
+    scaled = scene.params()
+    np.testing.assert_allclose(scene.length_scale, L, rtol=1e-14, atol=0)
+    assert scene.time_scale == scene.conversion().time_scale > 0
     np.testing.assert_allclose(scaled.beta, 8.1 / 22.92, rtol=1e-12, atol=0)
     np.testing.assert_allclose(scaled.Pi0, 16 * 0.0019 / 3.439e-5 * L**2, rtol=1e-12, atol=0)
     u = math.sqrt(129.6 / (210e9 * 3.439e-5)) * 10 * L
