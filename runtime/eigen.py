@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import checks
 from . import defaults as D
 from ._core import arnoldi_extend
 from .errors import ComputationError, param
@@ -55,6 +56,7 @@ def spectrum(model: Model, q_free: np.ndarray, with_modes: bool = False,
     the dense solve when it does not converge), ``w`` the modes among them. Default (None)
     and ``with_modes``: every eigenvalue, dense.
     """
+    q_free = checks.finite_array("q_free", q_free, model.n_free)
     M, C, K = model.at(u=u).linearised(q_free)
     if count is not None and not with_modes:
         lam = lowest(M, C, K, 2 * count)
@@ -243,6 +245,11 @@ def stability(model: Model, u_max: float, u_min: float = D.STABILITY_U_MIN,
     throughout). Should a higher mode be unstable there (never seen on a pipe: the lowest
     modes flutter or diverge first), the scan is redone with every eigenvalue at every point.
     """
+    u_min = checks.option("analysis.stability", "u_min", u_min)
+    u_max = checks.number("u_max", u_max, gt=u_min, fix=f"give u_max > u_min = {u_min:g}")
+    u_step = checks.option("analysis.stability", "u_step", u_step)
+    tol = checks.option("analysis.stability", "tol", tol)
+    count = checks.integer("count", count, ge=1)
     grid = np.arange(u_min, u_max, u_step)
     grid = np.r_[grid, u_max] if not grid.size or grid[-1] < u_max else grid  # increasing
     path = continuation(model, grid, u_step=u_step, tol=newton_tol, u_start=0.0)

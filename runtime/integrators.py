@@ -15,6 +15,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from . import checks
 from . import defaults as D
 from .errors import InputError
 from .model import Model
@@ -147,6 +148,19 @@ def validate(options: Options) -> None:
                          "record the tip (watch = None) with a tolerance")
     if tolerance is not None:
         check_adaptive(method, options.rho_inf, options.hht_alpha)
+    # the numbers, as the scene's keys are checked (checks.option: defaults.OPTIONS' ranges)
+    if options.dt is not None:
+        checks.option("numerics", "dt", options.dt)
+    for name in ("hht_alpha", "rho_inf", "steps_per_period"):
+        checks.option("numerics", name, getattr(options, name))
+    for name in ("every", "newton_tol", "period"):
+        value = getattr(options, name)
+        if value is not None:
+            checks.number(name, value, **({"ge": 0.0} if name == "every" else {"gt": 0.0}))
+    if options.record_from is not None:
+        checks.number("record_from", options.record_from)
+    checks.number("snap_every", options.snap_every, ge=0.0)
+    checks.integer("max_iter", options.max_iter, ge=1)
 
 
 def step_of(model: Model, y0: np.ndarray, options: Options) -> StepChoice:
@@ -181,9 +195,9 @@ def run(model: Model, y0: np.ndarray, t0: float, t_end: float, options: Options)
     """
     validate(options)
     n = model.n_free
-    y0 = np.array(y0, dtype=float)
-    if y0.shape != (2 * n,):
-        raise ValueError(f"y0 needs {2 * n} values")
+    y0 = checks.finite_array("y0", y0, 2 * n)
+    t0 = checks.number("t0", t0)
+    t_end = checks.number("t_end", t_end, gt=t0, fix=f"give t_end > t0 = {t0:g}")
     step = step_of(model, y0, options)
     dt = step.dt
     fo = model.first_order()

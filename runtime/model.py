@@ -14,10 +14,12 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import math
 from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from . import checks
 from . import defaults as D
 from ._core import (
     Assembly,
@@ -57,6 +59,23 @@ class Parameters:
     omega: float = _DEFAULT["omega"]
     direction: tuple[float, float] = (_DEFAULT["ex"], _DEFAULT["ey"])
     extra: tuple[tuple[str, float], ...] = ()
+
+    def __post_init__(self) -> None:
+        # the scene parser's checks (it builds this class), and the library's
+        check = checks.number
+        object.__setattr__(self, "u", check("u", self.u))
+        object.__setattr__(self, "beta", check(
+            "beta", self.beta, ge=0.0, lt=1.0,
+            fix="beta = M/(M+m) is the fluid mass fraction, in [0, 1)"))
+        object.__setattr__(self, "Pi0", check("Pi0", self.Pi0, gt=0.0))
+        object.__setattr__(self, "d0", check("d0", self.d0))
+        object.__setattr__(self, "omega", check("omega", self.omega, ge=0.0))
+        ex, ey = (check(f"direction[{i}]", c) for i, c in enumerate(self.direction))
+        if math.hypot(ex, ey) == 0.0:
+            raise InputError("direction", "is the zero vector", "give a unit vector (ex, ey)")
+        object.__setattr__(self, "direction", (ex, ey))
+        object.__setattr__(self, "extra", tuple((str(k), check(str(k), v))
+                                                for k, v in self.extra))
 
     def values(self) -> dict[str, float]:
         """Every given value by its generated name."""

@@ -119,12 +119,13 @@ def _parameters(top: _Table) -> Parameters | Physical:
         # the paper's groups, and any parameter of a term added in derive/ (by its generated
         # name, default the generated one): a new term needs no edit here
         t = top.table("parameters", ("beta", "Pi0", "u", *sorted(TERM_PARAMETERS)))
-        beta = t.number("beta", ge=0.0, lt=1.0,
-                        fix="beta = M/(M+m) is the fluid mass fraction, in [0, 1)")
         extra = tuple((name, t.number(name)) for name in sorted(TERM_PARAMETERS)
                       if t.has(name))
-        return Parameters(u=t.number("u", 0.0), beta=beta, Pi0=t.number("Pi0", gt=0.0),
-                          extra=extra)
+        values = {k: t.number(k) for k in ("beta", "Pi0")}
+        try:  # the ranges: Parameters' own checks, as in the library
+            return Parameters(u=t.number("u", 0.0), **values, extra=extra)
+        except InputError as err:
+            raise t.wrap(err) from None
     t = top.table("physical", ("E", "rho_pipe", "rho_fluid", "d_outer", "d_inner", "U"))
     values = [t.number(k) for k in ("E", "rho_pipe", "rho_fluid", "d_outer", "d_inner")]
     try:

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import checks
 from . import defaults as D
 from ._core import BandLU
 from .errors import ComputationError, param
@@ -164,7 +165,9 @@ def solve(model: Model, q_free: np.ndarray, tol: float = D.NEWTON_TOL,
     says why it stopped (a singular tangent, a non-finite residual, a stall at round-off:
     corrections below STALL_STEP that stop shrinking, or ``max_iter`` iterations).
     """
-    q = np.array(q_free, dtype=float)
+    q = checks.finite_array("q_free", q_free, model.n_free)
+    tol = checks.option("numerics", "newton_tol", tol)
+    max_iter = checks.integer("max_iter", max_iter, ge=1)
     r = model.static_residual(q)
     history, steps = [float(np.abs(r).max())], []
     step_tol = math.sqrt(tol)
@@ -317,14 +320,19 @@ def continuation(model: Model, targets: Sequence[float], u_step: float = D.U_STE
     ``start_converged``: q_start is already an equilibrium at u_start (converged to tol):
     it is not solved again (targets beyond u_start only).
     """
-    targets = np.asarray(sorted(float(t) for t in targets))
+    targets = np.asarray(sorted(checks.number("u", t) for t in np.ravel(targets)))
+    u_step = checks.option("numerics", "u_step", u_step)
+    tol = checks.option("numerics", "newton_tol", tol)
+    u_start = checks.number("u_start", u_start)
+    min_step = checks.number("min_step", min_step, gt=0.0)
     down = bool(targets.size) and targets[-1] < u_start - 1e-14  # all below: continue down
     if down:
         targets = targets[::-1]
     elif targets.size and targets[0] < u_start - 1e-14:
         raise ValueError(f"targets must be >= u_start = {u_start} (or all below it)")
     sign = -1.0 if down else 1.0  # the direction of continuation in u
-    q = model.q0[model.free].copy() if q_start is None else np.array(q_start, dtype=float)
+    q = (model.q0[model.free].copy() if q_start is None
+         else checks.finite_array("q_start", q_start, model.n_free))
     u = float(u_start)
     at_u = model.at(u=u)
     if (start_converged and q_start is not None and targets.size

@@ -4,33 +4,17 @@
 from __future__ import annotations
 
 import difflib
-import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from . import checks
 from . import defaults as D
+from .checks import describe as _describe
 from .errors import InputError
 
 _MISSING = object()
 _TABLES = object()  # Table.get: the default is the defaults table's
 _BOUNDS = ("gt", "ge", "lt", "le")
-
-
-def _describe(value: object) -> str:
-    if isinstance(value, bool):
-        return f"a boolean ({str(value).lower()})"
-    if isinstance(value, int):
-        return f"an integer ({value})"
-    if isinstance(value, float):
-        return f"a float ({value!r})"
-    if isinstance(value, str):
-        return f"a string ({value!r})"
-    if isinstance(value, list):
-        n = len(value)
-        return "an empty array" if n == 0 else f"an array of {n} value{'s' * (n != 1)}"
-    if isinstance(value, Mapping):
-        return "a table"
-    return f"a date/time ({value})"
 
 
 def _join(path: str, key: str | int) -> str:
@@ -44,14 +28,8 @@ def _suggest(word: str, valid: Sequence[str]) -> str:
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
-def _interval(gt, ge, lt, le) -> str:
-    low = f"({gt:g}" if gt is not None else f"[{ge:g}" if ge is not None else "(-inf"
-    high = f"{lt:g})" if lt is not None else f"{le:g}]" if le is not None else "inf)"
-    return f"{low}, {high}"
-
-
-def _is_number(value: object) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+_interval = checks.interval
+_is_number = checks.is_number
 
 
 class _Table:
@@ -91,38 +69,19 @@ class _Table:
         return default
 
     def _number(self, field: str, value: Any) -> float:
-        if not _is_number(value):
-            raise InputError(field, f"expected a number, got {_describe(value)}",
-                             "write a number such as 1.0 (no quotes)", self.source)
-        if not math.isfinite(value):
-            raise InputError(field, f"must be finite, got {value!r}", "give a finite number",
-                             self.source)
-        return float(value)
+        return checks.number(field, value, source=self.source)
 
     def number(self, key: str, default: Any = _MISSING, *, gt=None, ge=None, lt=None, le=None,
                fix: str = "") -> float:
         if key not in self.data:
             return self._absent(key, default, "number")
-        value = self._number(self.field(key), self.data[key])
-        if ((gt is not None and not value > gt) or (ge is not None and not value >= ge)
-                or (lt is not None and not value < lt) or (le is not None and not value <= le)):
-            interval = _interval(gt, ge, lt, le)
-            raise self.error(key, f"must be in {interval}, got {value!r}",
-                             fix or f"give a value in {interval}")
-        return value
+        return checks.number(self.field(key), self.data[key], gt=gt, ge=ge, lt=lt, le=le,
+                             fix=fix, source=self.source)
 
     def integer(self, key: str, default: Any = _MISSING, *, ge=None, le=None) -> int:
         if key not in self.data:
             return self._absent(key, default, "integer")
-        value = self.data[key]
-        if not isinstance(value, int) or isinstance(value, bool):
-            raise self.error(key, f"expected an integer, got {_describe(value)}",
-                             "write a whole number such as 4 (no decimal point)")
-        if (ge is not None and value < ge) or (le is not None and value > le):
-            bounds = f">= {ge}" if le is None else f"in {ge}..{le}"
-            raise self.error(key, f"must be an integer {bounds}, got {value}",
-                             f"give an integer {bounds}")
-        return value
+        return checks.integer(self.field(key), self.data[key], ge=ge, le=le, source=self.source)
 
     def get(self, key: str, default: Any = _TABLES, *, when: str = "", ranged: bool = True,
             **narrow) -> Any:

@@ -117,3 +117,89 @@ def test_implausible_physical_values_are_warned_naming_the_keys(tmp_path, capsys
     code, _, warned = run_cli(E=2.1e11, d_outer=100.0, d_inner=90.0)
     assert code == 0
     assert any("physical.d_outer = 100 m" in w and "Pi0 = " in w for w in warned)
+
+
+# G20: the solvers' arguments are checked as the scene's keys are (ancfpipe.checks, the one
+# validator: the parser's table_reader and Parameters use it too).
+def _model():
+    from ancfpipe.geometry import paper_l_pipe
+    from ancfpipe.model import Model, Parameters
+    from ancfpipe.supports import Support
+
+    return Model(paper_l_pipe(1), (Support(0, "clamped"),), Parameters(beta=0.5, Pi0=1e4))
+
+
+def _y0(m):
+    import numpy as np
+
+    return np.r_[m.q0[m.free], np.zeros(m.n_free)]
+
+
+def m_free() -> int:
+    return _model().n_free
+
+
+def _library_calls():
+    import math
+
+    from ancfpipe import dynamics, eigen, statics
+    from ancfpipe.model import Parameters
+    from ancfpipe.stepping import Options
+
+    nan = math.nan
+    return [
+        ("equilibrium u = nan", lambda m: statics.equilibrium(m, u=nan),
+         "u: must be finite, got nan"),
+        ("continuation to inf", lambda m: statics.continuation(m, [1.0, math.inf]),
+         "u: must be finite, got inf"),
+        ("u_step = 0", lambda m: statics.equilibrium(m, u=1.0, u_step=0.0),
+         "u_step: must be in (0, inf), got 0.0"),
+        ("beta = 1.5", lambda m: Parameters(beta=1.5), "beta: must be in [0, 1), got 1.5"),
+        ("Pi0 = -1e4", lambda m: Parameters(Pi0=-1e4), "Pi0: must be in (0, inf), got -10000.0"),
+        ("model at beta = 1.5", lambda m: m.at(beta=1.5), "beta: must be in [0, 1)"),
+        ("spectrum u = nan", lambda m: eigen.spectrum(m, m.q0[m.free], u=nan),
+         "u: must be finite, got nan"),
+        ("spectrum of a NaN state", lambda m: eigen.spectrum(m, m.q0[m.free] * nan),
+         "q_free: holds a NaN or an infinity"),
+        ("stability u_max < u_min", lambda m: eigen.stability(m, 1.0, u_min=2.0),
+         "u_max: must be in (2, inf), got 1.0; give u_max > u_min = 2"),
+        ("simulate dt < 0", lambda m: dynamics.simulate(m, _y0(m), 1.0, Options(dt=-1e-3)),
+         "dt: must be in (0, inf), got -0.001"),
+        ("simulate dt = 0", lambda m: dynamics.simulate(m, _y0(m), 1.0, Options(dt=0.0)),
+         "dt: must be in (0, inf), got 0.0"),
+        ("simulate t_end < t0", lambda m: dynamics.simulate(m, _y0(m), 1.0, t0=2.0),
+         "t_end: must be in (2, inf), got 1.0; give t_end > t0 = 2"),
+        ("simulate t_end = nan", lambda m: dynamics.simulate(m, _y0(m), nan),
+         "t_end: must be finite, got nan"),
+        ("simulate every < 0", lambda m: dynamics.simulate(m, _y0(m), 1.0, Options(every=-1.0)),
+         "every: must be in [0, inf), got -1.0"),
+        ("simulate y0 of the wrong size", lambda m: dynamics.simulate(m, _y0(m)[:-1], 1.0),
+         f"y0: needs {2 * m_free()} values"),
+        ("simulate rho_inf = 1.5",
+         lambda m: dynamics.simulate(m, _y0(m), 1.0, Options(method="genalpha", rho_inf=1.5)),
+         "rho_inf: must be in [0, 1], got 1.5"),
+    ]
+
+
+@pytest.mark.parametrize("what, call, message", _library_calls(), ids=lambda v: (
+    v if isinstance(v, str) and ":" not in v else ""))
+def test_library_arguments_are_refused_naming_the_argument(what, call, message):
+    """Each of G20's calls (and their kind) raises InputError naming the argument and the
+    range, where it returned the u = 0 shape, an empty run or a raw NumPy error."""
+    with pytest.raises(InputError) as err:
+        call(_model())
+    assert message in str(err.value), (what, str(err.value))
+
+
+def test_the_parser_and_the_library_give_the_same_message():
+    """[parameters] beta = 1.5 in a scene: the same words as Parameters(beta=1.5), under the
+    scene key."""
+    from ancfpipe.model import Parameters
+
+    with pytest.raises(InputError) as lib:
+        Parameters(beta=1.5)
+    bad = SCENE.replace("beta = 0.5", "beta = 1.5")
+    with pytest.raises(InputError) as parsed:
+        parse_scene(tomllib.loads(bad), "case.toml")
+    assert parsed.value.field == "parameters.beta" and lib.value.field == "beta"
+    assert parsed.value.problem == lib.value.problem and parsed.value.fix == lib.value.fix
