@@ -141,7 +141,7 @@ def _newton(model, X, steps, extra, tol, max_iter):
 def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
                        eps: tuple[float, ...] = D.CYCLE_EPS, u_stop: float = D.CYCLE_U_STOP,
                        ds: float = D.CYCLE_DS, max_points: int = D.CYCLE_MAX_POINTS,
-                       tol: float = 1e-8, max_iter: int = 10,
+                       tol: float = D.CYCLE_TOL, max_iter: int = 10,
                        progress: Callable[[str], None] | None = None) -> CycleBranch:
     """Follow the limit cycle born at the Hopf point (u_cr, omega_cr of eigen.stability).
 
@@ -361,7 +361,7 @@ def _forced_amplitude(model: Model, steps: int, coordinate: int = 0) -> Callable
 
 def forced_branch(model: Model, q_eq: np.ndarray, omega_start: float, omega_stop: float,
                   step: float, max_points: int = D.FORCED_MAX_POINTS, steps: int | None = None,
-                  tol: float = 1e-9, transient: float = D.FORCED_TRANSIENT,
+                  tol: float = D.FORCED_TOL, transient: float = D.FORCED_TRANSIENT,
                   progress: Callable[[str], None] | None = None) -> MapBranch:
     """The period-1 forced response of the pipe (base excitation d0 of the model) followed in
     omega from omega_start to omega_stop, stable and unstable parts, through folds.

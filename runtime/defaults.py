@@ -94,6 +94,10 @@ CYCLE_U_STOP = 8.0
 CYCLE_DS = 1.0
 CYCLE_MAX_POINTS = 30
 CYCLE_EPS = (0.2, 0.4, 0.6)
+#: Newton tolerance of every point of a continuation (relative residual of the RK4 period
+#: map; numerics.newton_tol is the statics'): the limit cycles' and the forced branch's.
+CYCLE_TOL = 1e-8
+FORCED_TOL = 1e-9
 #: ... and the forced branch in omega: at most 200 points, from the equilibrium at rest.
 FORCED_MAX_POINTS = 200
 FORCED_TRANSIENT = 0.0
@@ -326,6 +330,9 @@ OPTIONS: tuple[Option, ...] = (
            "most points on the branch (at least len(eps))", ge=2, when=_U),
     Option("analysis.continuation", "eps", "numbers", CYCLE_EPS,
            "amplitudes of the first cycles along the critical eigenvector", when=_U),
+    Option("analysis.continuation", "tol", "number", CYCLE_TOL,
+           "Newton tolerance of every point (relative residual of the period map)", gt=0.0,
+           lt=1e-2, when=_U),
     Option("analysis.continuation", "start", "number", REQUIRED, "first omega", gt=0.0,
            when=_OMEGA),
     Option("analysis.continuation", "stop", "number", REQUIRED,
@@ -338,6 +345,9 @@ OPTIONS: tuple[Option, ...] = (
     Option("analysis.continuation", "transient", "number", FORCED_TRANSIENT,
            "time run from the equilibrium before the first shooting", _T, ge=0.0,
            when=_OMEGA),
+    Option("analysis.continuation", "tol", "number", FORCED_TOL,
+           "Newton tolerance of every point (relative residual of the period map)", gt=0.0,
+           lt=1e-2, when=_OMEGA),
 )
 
 _BY_NAME = {(o.table, o.key, o.when): o for o in OPTIONS}

@@ -196,7 +196,8 @@ def _tangent(Phi: np.ndarray, dp: np.ndarray, previous: np.ndarray) -> np.ndarra
 
 
 def continue_map(pmap: PeriodMap, y0: np.ndarray, p0: float, p_stop: float, step: float,
-                 max_points: int = D.FORCED_MAX_POINTS, tol: float = 1e-9, max_iter: int = 8,
+                 max_points: int = D.FORCED_MAX_POINTS, tol: float = D.FORCED_TOL,
+                 max_iter: int = 8,
                  min_step: float | None = None, amplitude: Callable | None = None,
                  parameter: str = "omega", p_bounds: tuple[float, float] | None = None,
                  progress: Callable[[str], None] | None = None,

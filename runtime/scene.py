@@ -162,6 +162,28 @@ def _numerics(top: _Table) -> Numerics:
     return numerics
 
 
+#: The analyses that integrate in time with numerics.integrator (and its tolerance); the
+#: continuations shoot on the RK4 period map, whose exact derivative (the variational
+#: equations) their Newton needs, and the others do not integrate.
+INTEGRATING = ("response", "bifurcation")
+
+
+def _integrator_used(top: _Table, numerics: Numerics, analyses: Mapping[str, Analysis]) -> None:
+    """Refuse numerics.integrator (not RK4) or numerics.tolerance in a scene where no
+    analysis reads them: a continuation alone shoots on the RK4 period map."""
+    if "continuation" not in analyses or any(a in analyses for a in INTEGRATING):
+        return
+    t = top.table("numerics", D.keys("numerics"))
+    for key, unused in (("integrator", numerics.integrator != "rk4"),
+                        ("tolerance", numerics.tolerance is not None)):
+        if unused:
+            raise t.error(key, "is read by no analysis of this scene: "
+                          "[analysis.continuation] shoots on the RK4 period map (the Newton "
+                          "of every point needs its exact derivative)",
+                          f"remove {key} (the continuation's own Newton tolerance is "
+                          "analysis.continuation.tol)")
+
+
 def _check_tolerance(t: _Table, numerics: Numerics) -> None:
     """Refuse a tolerance where integrators.run would (RK4 is fixed-step; the step
     control fails for Newmark and for rho_inf outside integrators.ADAPTIVE_RHO)."""
@@ -337,7 +359,8 @@ def _continuation(t: _Table, ctx: dict) -> ContinuationAnalysis:
         return ContinuationAnalysis(u_max=0.0, u_stop=0.0, ds=0.0,
                                     max_points=t.get("max_points", when=when), eps=(),
                                     parameter="omega", start=start, stop=stop, step=step,
-                                    transient=t.get("transient", when=when))
+                                    transient=t.get("transient", when=when),
+                                    tol=t.get("tol", when=when))
     if forced:
         raise t.error("u_stop", "the limit-cycle continuation is of the unforced pipe",
                       "remove [excitation] from this scene, or set parameter = \"omega\" "
@@ -354,7 +377,7 @@ def _continuation(t: _Table, ctx: dict) -> ContinuationAnalysis:
     return ContinuationAnalysis(u_max=u_max, u_stop=t.get("u_stop", when=when),
                                 ds=t.get("ds", when=when),
                                 max_points=t.get("max_points", when=when, ge=len(eps)),
-                                eps=eps)
+                                eps=eps, tol=t.get("tol", when=when))
 
 
 _PARSERS = {
@@ -413,6 +436,7 @@ def parse_scene(data: Mapping[str, Any], source: str | os.PathLike[str] | None =
     ctx = {"u": base_u, "numerics": numerics, "excitation": excitation,
            "n_free": dofmap.n_free}
     analyses = _analyses(top, ctx)
+    _integrator_used(top, numerics, analyses)
     return Scene(title, description, spec, pipe, supports, parameters, excitation, analyses,
                  numerics, source)
 

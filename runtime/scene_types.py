@@ -216,6 +216,8 @@ class ContinuationAnalysis:
         start, stop: omega range of the forced branch (it starts at ``start``).
         step: largest arclength step of the forced branch (Euclidean in (y0, omega)).
         transient: time run from the equilibrium before the first shooting (omega only).
+        tol: Newton tolerance of every point (relative residual of the RK4 period map; the
+            statics use numerics.newton_tol).
     """
 
     u_max: float = D.CYCLE_U_MAX
@@ -228,6 +230,7 @@ class ContinuationAnalysis:
     stop: float | None = None
     step: float | None = None
     transient: float = D.FORCED_TRANSIENT
+    tol: float = D.CYCLE_TOL
 
 
 Analysis = Union[StaticAnalysis, ModesAnalysis, StabilityAnalysis, ResponseAnalysis,

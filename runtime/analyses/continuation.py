@@ -55,12 +55,14 @@ def run(scene: Scene, model: Model, analysis, outdir: Path,
         progress(f"continuation: Hopf point u_cr = {st.u_cr:.6g}, omega_cr = "
                  f"{st.omega_cr:.6g}; following the limit cycle to u = {a.u_stop:g}")
     branch = limit_cycle_branch(model, st.u_cr, st.omega_cr, eps=a.eps, u_stop=a.u_stop,
-                                ds=a.ds, max_points=a.max_points, progress=progress)
+                                ds=a.ds, max_points=a.max_points, tol=a.tol,
+                                progress=progress)
     pts = branch.points
     u = np.array([p.u for p in pts])
     amp = np.array([p.amplitude for p in pts])
     stable = np.array([p.floquet["stable"] for p in pts])
-    summary = plain({**branch.to_dict(), "hopf": hopf_fit(branch, len(a.eps))})
+    summary = plain({**branch.to_dict(), "hopf": hopf_fit(branch, len(a.eps)),
+                     "integrator": "rk4"})
     summary["error"] = _branch_error(scene, model, branch, HOPF_TOL, progress)
     pngs = []
     if plot:
@@ -97,12 +99,12 @@ def _forced_continuation(scene: Scene, model: Model, a, outdir: Path,
         progress(f"continuation: the forced response in omega from {a.start:g} towards "
                  f"{a.stop:g} (u = {u:g}, d0 = {model.params.d0:g})")
     branch = forced_branch(model, q_eq, a.start, a.stop, a.step, max_points=a.max_points,
-                           transient=a.transient, progress=throttled(progress))
+                           transient=a.transient, tol=a.tol, progress=throttled(progress))
     pts = branch.points
     omega = np.array([p.p for p in pts])
     amp = np.array([p.amplitude for p in pts])
     stable = np.array([p.floquet["stable"] for p in pts])
-    summary = plain({**branch.to_dict(), "u": u, "d0": model.params.d0})
+    summary = plain({**branch.to_dict(), "u": u, "d0": model.params.d0, "integrator": "rk4"})
     summary["error"] = _branch_error(scene, model, branch, None, progress)
     pngs = []
     if plot:

@@ -8,6 +8,7 @@ import math
 import ancfpipe
 import numpy as np
 import pytest
+import tomllib
 from ancfpipe import eigen
 from ancfpipe.errors import InputError
 from ancfpipe.scene import parse_scene
@@ -178,3 +179,33 @@ def test_first_cycles_too_large_name_eps(tmp_path):
     assert "no limit cycle found at the amplitude 5 along the critical eigenvector" in text
     assert "give smaller, increasing analysis.continuation.eps" in text
     assert "transient" not in text.split("...")[-1]
+
+
+SHORT = FORCED.replace("stop = 24.0\nstep = 1.0", "stop = 15.0\nstep = 0.5")
+
+
+def test_the_continuation_tolerance_is_its_own_key_and_reaches_every_point(tmp_path):
+    """G14: analysis.continuation.tol is the Newton tolerance of every point (the summary's
+    error.newton_tol), 1e-9 by default for the forced branch; the statics' newton_tol is
+    not it; the summary says the branch is shot on the RK4 map."""
+    for extra, tol in (("", 1e-9), ("tol = 1e-6\n", 1e-6)):
+        path = tmp_path / f"forced{len(extra)}.toml"
+        path.write_text(SHORT + extra)
+        res = ancfpipe.load(path).run().continuation
+        assert res.error["newton_tol"] == tol and res.summary["integrator"] == "rk4"
+    with pytest.raises(InputError, match=r"analysis.continuation.tol: must be in \(0, 0.01\)"):
+        parse_scene(tomllib.loads(SHORT + "tol = 0.5\n"))
+
+
+@pytest.mark.parametrize("numerics", ['integrator = "genalpha"',
+                                      'integrator = "genalpha"\ntolerance = 1e-3'])
+def test_an_integrator_only_a_continuation_would_read_is_refused(numerics):
+    """G14: a continuation shoots on the RK4 map: numerics.integrator (and tolerance) in a
+    scene whose only time-stepping analysis is a continuation is refused, naming the key;
+    with a response beside it the key is read (by the response) and accepted."""
+    text = SHORT.replace("[analysis.continuation]", f"[numerics]\n{numerics}\n"
+                          "[analysis.continuation]")
+    with pytest.raises(InputError, match=r"numerics.integrator: is read by no analysis"):
+        parse_scene(tomllib.loads(text))
+    with_response = text + "[analysis.response]\nt_end = 1.0\n"
+    assert parse_scene(tomllib.loads(with_response)).numerics.integrator == "genalpha"

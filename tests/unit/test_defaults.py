@@ -260,10 +260,10 @@ NONE_OTHERWISE = {"analysis.continuation.start", "analysis.continuation.stop",
 
 
 @pytest.mark.parametrize("opt", [o for o in D.OPTIONS if o.when != _OMEGA
-                                 or o.key not in {"max_points"}], ids=_id)
+                                 or o.key not in {"max_points", "tol"}], ids=_id)
 def test_dataclass_default(opt):
     """Numerics and the analysis specs default to the table (where a field can have one;
-    ContinuationAnalysis's max_points is the default parameter's, u)."""
+    ContinuationAnalysis's max_points and tol are the default parameter's, u)."""
     field = {f.name: f for f in dataclasses.fields(SPECS[opt.table])}[opt.key]
     if opt.name in NONE_OTHERWISE:
         assert field.default is None, opt.name
@@ -298,7 +298,10 @@ SIGNATURES = {
     ("continuation", "limit_cycle_branch", "max_points"): "CYCLE_MAX_POINTS",
     ("continuation", "forced_branch", "max_points"): "FORCED_MAX_POINTS",
     ("continuation", "forced_branch", "transient"): "FORCED_TRANSIENT",
+    ("continuation", "limit_cycle_branch", "tol"): "CYCLE_TOL",
+    ("continuation", "forced_branch", "tol"): "FORCED_TOL",
     ("map_continuation", "continue_map", "max_points"): "FORCED_MAX_POINTS",
+    ("map_continuation", "continue_map", "tol"): "FORCED_TOL",
     ("accuracy", "static_estimate", "u_step"): "U_STEP",
     ("accuracy", "static_estimate", "tol"): "NEWTON_TOL",
     ("accuracy", "modes_estimate", "count"): "MODES_COUNT",
