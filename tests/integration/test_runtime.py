@@ -165,7 +165,7 @@ def test_pinned_pinned_free_l_pipe():
 def test_tip_perturbation_is_small_where_the_tip_compliance_is_nearly_singular():
     """Near u = 10 the L-pipe's 2x2 tip compliance is nearly singular (follower stiffness): a
     single load along perturb_tip still gives a start close to the equilibrium."""
-    m = cases.l_cantilever(0.5)
+    m = cases.l_cantilever(0.5, u=10.0)
     q = statics.continuation(m, [10.0]).q[0][m.free]
     moved = dynamics.tip_perturbation(m, q, (0.0, 1e-3))
     i = np.searchsorted(m.free, 4 * m.pipe.tip_node)
