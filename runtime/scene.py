@@ -128,8 +128,9 @@ def _parameters(top: _Table) -> Parameters | Physical:
             raise t.wrap(err) from None
     t = top.table("physical", ("E", "rho_pipe", "rho_fluid", "d_outer", "d_inner", "U"))
     values = [t.number(k) for k in ("E", "rho_pipe", "rho_fluid", "d_outer", "d_inner")]
+    U = t.number("U", 0.0)  # read before the try: its error is already under physical.
     try:
-        return Physical(*values, U=t.number("U", 0.0))
+        return Physical(*values, U=U)
     except InputError as err:
         raise t.wrap(err) from None
 

@@ -451,3 +451,22 @@ def test_mesh_warning_thresholds_follow_the_convergence_check():
     assert u_cr(2) > 1.15 * fine  # two: 20 % high
     assert u_cr(3) == pytest.approx(fine, rel=0.01)  # three: within 1 %
     assert u_cr(6) == pytest.approx(fine, rel=0.005)
+
+
+@pytest.mark.parametrize("value, problem", [('"fast"', "expected a number, got a string"),
+                                            ("inf", "must be finite"),
+                                            ("-3.0", None)])
+def test_physical_values_are_named_once(value, problem):
+    """G18: a bad [physical] U is reported as physical.U (it was physical.physical.U: the
+    key was read inside the block that nests the Physical constructor's errors); a wall
+    value's error is nested once too; U = -3 (flow the other way) is accepted."""
+    text = PHYSICAL.replace("U = 10", f"U = {value}")
+    if problem is None:
+        assert parse_scene(tomllib.loads(text)).parameters.U == -3.0
+        return
+    with pytest.raises(InputError) as err:
+        parse_scene(tomllib.loads(text))
+    assert err.value.field == "physical.U" and problem in err.value.problem
+    with pytest.raises(InputError) as wall:
+        parse_scene(tomllib.loads(PHYSICAL.replace("d_inner = 0.09", "d_inner = 0.2")))
+    assert wall.value.field == "physical.d_inner"
