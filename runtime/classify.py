@@ -4,7 +4,9 @@
 Classes: "static" (an equilibrium: no motion left), "period-n" (n distinct Poincare points
 recurring every n samples, n <= max_period; counted in forcing periods when forced, in
 oscillations of the limit cycle otherwise), "quasi-periodic" (no recurrence, incommensurate
-spectral lines, largest exponent zero within its interval), "chaotic" (no recurrence,
+spectral lines, and a largest exponent zero within its interval or, without the exponent,
+every line a combination m f1 + n f2 of two incommensurate bases: ``lattice``, a 2-torus),
+"chaotic" (no recurrence,
 largest exponent positive beyond its interval) and "unresolved" (the evidence disagrees or
 is missing; the verdict says what would resolve it).
 
@@ -39,6 +41,9 @@ if TYPE_CHECKING:
     from .lyapunov import Exponents
 
 LINE_TOL = 0.1  # a line is a multiple of a base within this fraction of the resolution
+LATTICE_ORDER = 6  # the largest |m| + |n| of a line m f1 + n f2 of a 2-torus' spectrum
+LATTICE_LINES = 8  # the lines tested for a lattice: the strongest (weaker ones beside a strong
+#                   line come out shifted by its leakage, 0.1-0.2 resolutions at fig. 13)
 RENORMS = 12  # the fewest re-orthonormalisations that leave 10 batch means after the first
 #              tenth is dropped (lyapunov.from_logs)
 
@@ -83,6 +88,79 @@ def commensurate(lines: list[tuple[float, float]], base: float, max_den: int,
     return best is not None, [best] * len(lines) if best else [None] * len(lines)
 
 
+def _near_multiple(f: float, unit: float, tol: float) -> bool:
+    k = round(f / unit)
+    return k > 0 and abs(f - k * unit) <= tol
+
+
+def lattice(lines: list[tuple[float, float]], base: float, resolution: float,
+            max_den: int, order: int = LATTICE_ORDER) -> dict | None:
+    """Two incommensurate base frequencies of which every line is an integer combination:
+    the spectrum of a 2-torus (quasi-periodic motion), recognised without the exponent.
+
+    f1 = ``base`` (the forcing frequency, or the lowest line unforced); f2 is tried from each
+    line c off the harmonics of f1 as (c - m0 f1) / n0 (|m0| + n0 <= order), then fitted by
+    least squares over every line's combination (m, n), |m| + |n| <= order, the nearest.
+    It fits when every line lies within LINE_TOL resolutions of |m f1 + n f2|, at least one
+    line needs f2, and f2 / f1 is no ratio p / q with q <= max_den within that tolerance
+    (then the lines would be commensurate: a periodic motion). Among fits, the one of least
+    order, then least residual.
+
+    Returns:
+        None, or {"bases": [f1, f2], "combinations": [[m, n] per line], "order",
+        "residual": the largest |f - |m f1 + n f2|| in resolutions}.
+    """
+    tol = LINE_TOL * resolution
+    freqs = np.array([f for f, _ in lines], float)
+    if freqs.size < 2 or not base:
+        return None
+    combos = [(m, n) for n in range(0, order + 1) for m in range(-order, order + 1)
+              if abs(m) + n <= order and (m, n) != (0, 0)]
+    tried, best = set(), None
+    for c in freqs:
+        if _near_multiple(c, base, tol):
+            continue
+        for m0, n0 in combos:
+            if n0 == 0:
+                continue
+            f2 = (c - m0 * base) / n0
+            key = round(f2 / tol)
+            if f2 <= tol or key in tried:
+                continue
+            tried.add(key)
+            if any(_near_multiple(f2, base / q, tol) for q in range(1, max_den + 1)):
+                continue  # commensurate with f1: not a torus
+            fit = _lattice_fit(freqs, base, f2, combos, tol)
+            if fit is not None and (best is None or (fit["order"], fit["residual"])
+                                    < (best["order"], best["residual"])):
+                best = fit
+    return best
+
+
+def _lattice_fit(freqs: np.ndarray, f1: float, f2: float, combos, tol: float) -> dict | None:
+    """Assign each line its nearest |m f1 + n f2|, refit f2 (twice), check the residuals."""
+    for _ in range(3):
+        mn = []
+        for f in freqs:
+            errs = [abs(f - abs(m * f1 + n * f2)) for m, n in combos]
+            k = int(np.argmin(errs))
+            m, n = combos[k]
+            s = 1.0 if m * f1 + n * f2 >= 0 else -1.0  # |m f1 + n f2| = s (m f1 + n f2)
+            mn.append((s * m, s * n))
+        n_ = np.array([n for _, n in mn], float)
+        if not n_.any():
+            return None
+        m_ = np.array([m for m, _ in mn], float)
+        f2 = float(n_ @ (freqs - m_ * f1) / (n_ @ n_))  # least squares in f2
+    fitted = np.abs(m_ * f1 + n_ * f2)
+    residual = float(np.abs(freqs - fitted).max())
+    if residual > tol:
+        return None
+    return {"bases": [float(f1), f2], "combinations": [[int(m), int(n)] for m, n in mn],
+            "order": int(max(abs(m) + abs(n) for m, n in mn)),
+            "residual": residual / (tol / LINE_TOL)}
+
+
 def classify(samples: np.ndarray, signal: np.ndarray, dt: float, omega: float | None,
              exponent: Exponents | None = None, max_period: int = 8,
              recur: float = 1e-3, scale: float | None = None) -> dict:
@@ -112,6 +190,12 @@ def classify(samples: np.ndarray, signal: np.ndarray, dt: float, omega: float | 
     comm, _ = commensurate(lines, base, max_period, res) if lines else (True, [])
     evidence["spectrum"] = {"lines": [[f, a] for f, a in lines], "resolution": res,
                             "base": base, "commensurate": comm}
+    torus = None
+    if lines and not comm:  # the lines of a 2-torus: a lattice of two bases (more lines)
+        many = spectral_lines(x, dt, count=LATTICE_LINES)
+        torus = lattice(many, base, res, max_period)
+        evidence["spectrum"]["lattice"] = (torus if torus is not None else
+                                           "none: the lines are no lattice of two bases")
     n, errors = recurrence(s, max_period, recur * max(p2p, STATIC_AMPLITUDE))
     points = [] if n is None else s.reshape(len(s), -1)[-n:].tolist()
     spread = None if n is None else errors[n - 1]
@@ -141,6 +225,13 @@ def classify(samples: np.ndarray, signal: np.ndarray, dt: float, omega: float | 
         return {"class": "quasi-periodic", "reason": "no recurrence, incommensurate lines "
                 f"{', '.join(f'{f:.4g}' for f, _ in lines[:3])} and a zero largest exponent "
                 f"({exponent.largest:.3g} +- {exponent.half_width[0]:.2g})", **evidence}
+    if sign is None and torus is not None and len(s) >= 2 * max_period + 1:
+        f1, f2 = torus["bases"]
+        return {"class": "quasi-periodic", "reason": "no recurrence up to period "
+                f"{max_period}; every spectral line is a combination m f1 + n f2 of the "
+                f"incommensurate bases {f1:.4g} and {f2:.4g} (|m| + |n| <= {torus['order']}, "
+                f"within {torus['residual']:.2g} resolutions): a 2-torus, without the "
+                "exponent", **evidence}
     if sign is None and len(s) < 2 * max_period + 1:
         hint = (f"{len(s)} samples are too few to test a recurrence up to period {max_period} "
                 f"(that needs {2 * max_period + 1}): record more samples")

@@ -6,6 +6,7 @@ paper's L-pipe at u = 5, d0 = 0.05, omega = 35 (period-2, docs/model.md,
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -53,8 +54,9 @@ def test_every_class_from_synthetic_evidence():
     assert v["class"] == "chaotic"
     v = classify(qp[strobe], qp, DT, OMEGA, NEGATIVE)
     assert v["class"] == "unresolved" and "longer transient" in v["reason"]
-    v = classify(qp[strobe], qp, DT, OMEGA, None)
-    assert v["class"] == "unresolved" and "Lyapunov" in v["reason"]
+    v = classify(qp[strobe], qp, DT, OMEGA, None)  # two incommensurate lines: a torus
+    assert v["class"] == "quasi-periodic" and "without the exponent" in v["reason"]
+    assert v["spectrum"]["lattice"]["combinations"] == [[1, 0], [0, 1]]
     v = classify(p1[strobe], p1, DT, OMEGA, POSITIVE)
     assert v["class"] == "unresolved" and "transient chaos" in v["reason"]
     rest = np.full(T.size, 0.2)
@@ -82,3 +84,45 @@ def test_l_pipe_omega_35_is_period_2():
     assert v["spectrum"]["commensurate"]
     assert min(abs(f - 17.5) for f, _ in v["spectrum"]["lines"]) < 0.2
     assert v["lyapunov"]["exponents"][0] + v["lyapunov"]["half_width"][0] < 0
+
+
+def test_a_two_torus_is_recognised_from_its_lines_without_the_exponent():
+    """Issue 18: lines at f1 (the forcing), f2, f1 - 2 f2 and 3 f2 with f2 / f1 = 1 / sqrt(7)
+    fit the lattice m f1 + n f2 (|m| + |n| <= 3, within 0.1 resolutions: f2 fitted to 2e-3
+    of the resolution here): quasi-periodic without the exponent; the bases and each
+    line's (m, n) are the evidence. A broadband signal (integrated noise) fits no lattice:
+    unresolved, asking for the exponent; a positive exponent still makes a torus chaotic."""
+    f2 = OMEGA / math.sqrt(7)
+    x = (np.sin(OMEGA * T) + 0.5 * np.sin(f2 * T) + 0.2 * np.sin((OMEGA - 2 * f2) * T)
+         + 0.1 * np.sin(3 * f2 * T))
+    v = classify(x[::200], x, DT, OMEGA, None)
+    lat = v["spectrum"]["lattice"]
+    assert v["class"] == "quasi-periodic" and lat["order"] == 3
+    assert lat["bases"][0] == OMEGA
+    assert abs(lat["bases"][1] - f2) < 1e-2 * v["spectrum"]["resolution"]
+    assert sorted(map(tuple, lat["combinations"])) == [(0, 1), (0, 3), (1, -2), (1, 0)]
+    assert classify(x[::200], x, DT, OMEGA, POSITIVE)["class"] == "chaotic"
+    noise = np.cumsum(np.random.default_rng(0).standard_normal(T.size))
+    noise -= np.convolve(noise, np.ones(500) / 500, "same")
+    v = classify(noise[::200], noise, DT, OMEGA, None)
+    assert v["class"] == "unresolved" and v["spectrum"]["lattice"].startswith("none")
+    assert "Lyapunov" in v["reason"]
+
+
+@pytest.mark.slow
+def test_the_fig13_response_is_quasi_periodic_without_the_exponent(tmp_path):
+    """Issue 18: u = 8, d0 = 0.01, omega = 41.5 (runtime/scenes/fig13_quasiperiodic.toml,
+    record 100..200): the response is classified quasi-periodic from the record alone, the
+    bases the forcing 41.5 and the flutter line 11.82 (the lines 23.65 = 2 f2, 35.47 = 3 f2,
+    17.85 = f1 - 2 f2, 6.03 = f1 - 3 f2 ...), no exponent computed."""
+    import ancfpipe
+    from ancfpipe.scenes import __file__ as scenes_init
+
+    text = (Path(scenes_init).parent / "fig13_quasiperiodic.toml").read_text()
+    path = tmp_path / "fig13.toml"
+    path.write_text(text.replace("t_end = 300.0", "t_end = 200.0"))
+    c = ancfpipe.load(path).run().response.summary["classification"]
+    assert c["class"] == "quasi-periodic" and "lyapunov" not in c, c["reason"]
+    f1, f2 = c["spectrum"]["lattice"]["bases"]
+    assert f1 == 41.5 and f2 == pytest.approx(11.82, abs=0.01)
+    assert {2, 3} <= {abs(n) for _, n in c["spectrum"]["lattice"]["combinations"]}
