@@ -47,9 +47,9 @@ check-generated: install  ## fail if regenerating would change generated/
 	  if diff -ru generated $$tmp; then rm -rf $$tmp; \
 	  else rm -rf $$tmp; echo "generated/ is stale: run 'make generate' and commit it" >&2; exit 1; fi
 
-lint: install  ## the runtime's layers (import-linter's contract in pyproject.toml) and ruff
+lint: install  ## the runtime's layers (import-linter's contract in pyproject.toml) and ruff on every .py
 	$(VENV)/bin/lint-imports
-	$(VENV)/bin/ruff check runtime
+	$(VENV)/bin/ruff check .
 
 test: check-generated lint  ## the full test suite (CI runs this; well under 15 min)
 	$(PY) -m pytest

@@ -60,7 +60,8 @@ t.append(time.perf_counter())
 assert not any(m == "scipy" or m.startswith("scipy.") for m in sys.modules), "scipy imported"
 print(" ".join(f"{b - a:.4f}" for a, b in zip(t, t[1:])))
 """
-STAGE_NAMES = ("import ancfpipe.cli", "scene, model, preflight", "statics to u = 8", "step choice (eigen analysis)",
+STAGE_NAMES = ("import ancfpipe.cli", "scene, model, preflight", "statics to u = 8",
+               "step choice (eigen analysis)",
                "integration 0..50 (genalpha, tolerance 1e-3, both runs)",
                "classification of the response (analyses.response)")
 
@@ -82,6 +83,7 @@ def best_wall(command: list[str], repeat: int = 3) -> float:
 
 
 def main() -> None:
+    """Time the whole processes, then the stages in process, and print the Markdown tables."""
     python = sys.executable
     cli = [python, "-m", "ancfpipe"]
     with tempfile.TemporaryDirectory(prefix="ancfpipe-bench-") as tmp:

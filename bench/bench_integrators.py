@@ -41,6 +41,7 @@ def best_cpu(fn, repeat: int = 3):
 
 
 def main() -> int:
+    """Run each integrator setting on the u = 8 case and print its row against the RK4 reference."""
     model = Model(paper_l_pipe(4), (Support(0, "clamped"),),
                   Parameters(beta=0.5, Pi0=1e4, u=8.0), flow=True)
     q = statics.continuation(model, [8.0]).q[0][model.free]

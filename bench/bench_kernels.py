@@ -42,6 +42,7 @@ VARIANTS = ("straight_flow_none", "curved_flow_none")
 
 
 def gauss5() -> tuple[np.ndarray, np.ndarray]:
+    """The 5-point Gauss-Legendre rule on [0, 1]: (points, weights summing to 1)."""
     x, w = np.polynomial.legendre.leggauss(5)
     return np.ascontiguousarray((x + 1) / 2), np.ascontiguousarray(w / 2)
 
@@ -137,12 +138,14 @@ def best_us(fn, repeat: int = 5) -> float:
 
 
 def states(ref: np.ndarray, rng: np.random.Generator):
+    """Random (q, qd, qdd) of one element: q near its reference ``ref`` (q0, l)."""
     scale = np.tile([ref[8], ref[8], 1.0, 1.0], 2)
     return (ref[:8] + 1e-3 * scale * rng.standard_normal(8), rng.standard_normal(8),
             rng.standard_normal(8))
 
 
 def machine() -> str:
+    """The processor, CPU count and operating system, for the report's header."""
     cpu = platform.processor() or platform.machine()
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -155,6 +158,7 @@ def machine() -> str:
 
 
 def main(argv=None) -> int:
+    """Time the kernels both ways (``--quick``: fewer repeats, no derivation) and print them."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer repeats, skip the derivation")
     args = ap.parse_args(argv)

@@ -90,6 +90,7 @@ def numpy_rhs(model: Model):
 
 
 def main() -> int:
+    """Time the right-hand side, RK4 and HHT steps, compiled and baseline, and print them."""
     model = Model(paper_l_pipe(4), (Support(0, "clamped"),), Parameters(beta=0.5, Pi0=1e4),
                   flow=True)
     q = statics.continuation(model, [8.0]).q[0][model.free]
@@ -130,7 +131,8 @@ def main() -> int:
     for name, us in per_unit.items():
         dt = hh.dt if "HHT" in name else rk.dt
         print(f"| {name} | {dt:.3g} | {us * 1e-6:.3g} |")
-    print(f"\nHHT vs compiled RK4 per unit time: {per_unit['compiled RK4'] / per_unit['compiled HHT']:.1f}x;"
+    print("\nHHT vs compiled RK4 per unit time: "
+          f"{per_unit['compiled RK4'] / per_unit['compiled HHT']:.1f}x;"
           f" compiled RK4 vs NumPy RK4: {per_unit['NumPy RK4'] / per_unit['compiled RK4']:.0f}x")
     return 0
 

@@ -117,6 +117,7 @@ def growth(n: list[int], values: list[float]) -> float:
 
 
 def main() -> int:
+    """Measure every mesh of ``--elements`` and print the table with the fitted exponents."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--elements", type=int, nargs="+", default=[12, 24, 48, 96])
     args = ap.parse_args()

@@ -50,12 +50,14 @@ CASES = [  # (u, d0, omega, the paper's reading, what the model is expected to g
 
 
 def l_pipe(u: float, d0: float = 0.0, omega: float = 10.0) -> Model:
+    """The 12-element paper L-pipe (beta 0.5, Pi0 1e4), clamped, with flow; base motion if d0."""
     return Model(paper_l_pipe(4), (Support(0, "clamped"),),
                  Parameters(u=u, beta=0.5, Pi0=1e4, d0=d0, omega=omega), flow=True,
                  base=d0 != 0.0)
 
 
 def forced_cases() -> list[dict]:
+    """Each of CASES from its static state at rest, classified (steady_motion) with its CPU time."""
     rows = []
     for u, d0, omega, paper, expected in CASES:
         m = l_pipe(u, d0, omega)
@@ -71,6 +73,8 @@ def forced_cases() -> list[dict]:
 
 
 def limit_cycle() -> dict:
+    """The unforced u = 8 limit cycle: its period and tip-X range from a run, then shot
+    (shooting.shoot) from the run's end, with its Floquet multipliers."""
     m = l_pipe(8.0)
     q = continuation(m, [8.0]).q[0][m.free]
     y0 = np.r_[tip_perturbation(m, q, (0.0, 0.001)), np.zeros(m.n_free)]
@@ -92,6 +96,7 @@ def limit_cycle() -> dict:
 
 
 def branch() -> dict:
+    """The limit-cycle branch continued from the Hopf point to u = 8, with its Hopf fit."""
     m = l_pipe(0.0)
     st = eigen.stability(m, u_max=8.0, tol=1e-6)
     b = limit_cycle_branch(m, st.u_cr, st.omega_cr, u_stop=8.0)
@@ -113,6 +118,7 @@ LYAPUNOV_TIME = 20.0  # averaging time of the exponent at every sweep value
 
 
 def paper_class(omega: float, reading=PAPER_CORRECTED) -> str:
+    """The paper's class at omega in one reading of section 4.2 ("-" outside its ranges)."""
     return next((c for a, b, c in reading if a <= omega <= b), "-")
 
 
@@ -124,6 +130,7 @@ def agrees(model: str, paper: str) -> bool:
 
 
 def forced_omega_branch() -> dict:
+    """The forced period-1 branch in omega (u = 5, d0 = 0.05) from 24 to 36, with its CPU time."""
     m = l_pipe(5.0, 0.05, 24.0)
     q = continuation(m, [5.0]).q[0][m.free]
     t = time.process_time()
@@ -134,6 +141,8 @@ def forced_omega_branch() -> dict:
 
 
 def fig8c_sweep(folder: Path) -> dict:
+    """The Fig. 8(c) scene with the largest exponent at every value and Poincare sections,
+    run into ``folder`` (checkpointed there): its classes, samples and wall time."""
     text = FIG8C.read_text().replace(
         "[analysis.bifurcation]\n",
         f"[analysis.bifurcation]\nlyapunov = true\nlyapunov_time = {LYAPUNOV_TIME}\n"
@@ -174,6 +183,7 @@ def convergence(png: Path) -> dict:
 
 
 def sweep_markdown(sw: dict) -> list[str]:
+    """The sweep's section: runs of one class against both readings of the paper."""
     cls = sw["classes"]
     runs = []
     for name, grp in groupby(cls, key=lambda c: c["class"]):
@@ -224,6 +234,7 @@ def sweep_markdown(sw: dict) -> list[str]:
 
 
 def branch_markdown(fb: dict) -> list[str]:
+    """The forced branch's section: its bifurcations and its stable and unstable stretches."""
     pts = fb["points"]
     out = ["## The forced period-1 branch in omega (u = 5, d0 = 0.05; continuation.forced_branch)",
            "", f"Pseudo-arclength on the RK4 period map ({fb['steps_per_period']} steps per "
@@ -249,6 +260,8 @@ def branch_markdown(fb: dict) -> list[str]:
 
 def markdown(rows: list[dict], lc: dict, br: dict | None = None, fb: dict | None = None,
              sw: dict | None = None, cv: dict | None = None) -> str:
+    """docs/dynamics.md: the forced cases' table, the limit cycle, its branch and the parts
+    given (forced branch, Fig. 8(c) sweep, exponent convergence)."""
     out = ["<!-- SPDX-License-Identifier: MIT -->",
            "# Steady motions of the paper's L-pipe, classified (bench/dynamics_report.py)", "",
            "12 elements, beta 0.5, Pi0 1e4, base motion along X from the static state at rest; "
@@ -319,6 +332,7 @@ def markdown(rows: list[dict], lc: dict, br: dict | None = None, fb: dict | None
 
 
 def main() -> None:
+    """Compute (or take from --reuse) every part and write the page and its pictures."""
     ap = argparse.ArgumentParser()
     ap.add_argument("-o", "--output", default="docs/dynamics.md")
     ap.add_argument("--json", default=None)

@@ -43,7 +43,7 @@ from scipy.integrate import solve_ivp  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from ancfpipe import __version__, atomic, dynamics, eigen, statics, stepping, timestep  # noqa: E402
-from ancfpipe import accuracy as acc
+from ancfpipe import accuracy as acc  # noqa: E402
 from ancfpipe import defaults as D  # noqa: E402
 from ancfpipe.errors import ComputationError, InputError  # noqa: E402
 from ancfpipe.geometry import paper_l_pipe  # noqa: E402
@@ -62,6 +62,7 @@ PART = acc.PART_DISTANCE
 
 
 def log(msg: str) -> None:
+    """A progress line on stderr, with the time of day."""
     print(f"[report {time.strftime('%H:%M:%S')}] {msg}", file=sys.stderr, flush=True)
 
 
@@ -75,11 +76,13 @@ def newton_tol(n_el: int, Pi0: float = 1e4) -> float:
 
 def l_model(per: int, Pi0: float = 1e4, beta: float = 0.5, d0: float = 0.0,
             omega: float = 0.0, clamp: str = "clamped") -> Model:
+    """The paper's L-pipe, per + per + per elements, with flow (and base motion if d0)."""
     return Model(paper_l_pipe(per), (Support(0, clamp),),
                  Parameters(beta=beta, Pi0=Pi0, d0=d0, omega=omega), flow=True, base=d0 != 0.0)
 
 
 def equilibrium(model: Model, u: float) -> np.ndarray:
+    """The static equilibrium at u (free coordinates), continued from u = 0."""
     n_el = model.pipe.n_elements
     q = statics.continuation(model, [u], tol=newton_tol(n_el, model.params.Pi0)).q[0]
     model.set(u=u)
@@ -87,6 +90,7 @@ def equilibrium(model: Model, u: float) -> np.ndarray:
 
 
 def fmt(x, digits: int = 3) -> str:
+    """A number for a table: ``digits`` significant digits, exponent form outside 1e-3 .. 1e5."""
     if x is None:
         return "-"
     if isinstance(x, str):
@@ -102,6 +106,7 @@ def fmt(x, digits: int = 3) -> str:
 
 
 def table(header: Sequence[str], rows: Sequence[Sequence]) -> str:
+    """A Markdown table; cells that are not strings are formatted by fmt."""
     out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     out += ["| " + " | ".join(fmt(c) if not isinstance(c, str) else c for c in r) + " |"
             for r in rows]
@@ -109,6 +114,7 @@ def table(header: Sequence[str], rows: Sequence[Sequence]) -> str:
 
 
 def timed(fn, *a, **kw):
+    """(fn(*a, **kw), its wall time in s)."""
     t0 = time.perf_counter()
     out = fn(*a, **kw)
     return out, time.perf_counter() - t0
@@ -124,6 +130,7 @@ class Figures:
         self.files: dict[str, bytes] = {}
 
     def new(self, ncols: int = 1, width: float = 5.2, height: float = 3.8):
+        """A figure of ``ncols`` axes side by side: (figure, [axes])."""
         from matplotlib.figure import Figure
 
         fig = Figure(figsize=(width * ncols, height), layout="constrained")
@@ -131,6 +138,7 @@ class Figures:
         return fig, axes
 
     def save(self, fig, name: str) -> str:
+        """Keep the figure as accuracy/<name> (PNG, 110 dpi); returns that relative path."""
         from matplotlib.backends.backend_agg import FigureCanvasAgg
 
         FigureCanvasAgg(fig)
@@ -185,6 +193,8 @@ def _match(ref_w: np.ndarray, w: np.ndarray) -> np.ndarray:
 
 
 def spatial_section(rep: "Report", figs: Figures, quick: bool) -> dict:
+    """Section 1: the spatial quantities on every mesh against the Richardson reference, with
+    their table and figure; returns the data the estimators and the reading use."""
     pers = SPATIAL_PER[:5] if quick else SPATIAL_PER
     ref_pers = (8, 16) if quick else (16, REF_PER)
     data = {}
@@ -263,15 +273,17 @@ def spatial_section(rep: "Report", figs: Figures, quick: bool) -> dict:
     rep.add(f"""
 ## 1. Spatial convergence
 
-The paper's L-pipe (beta = 0.5, Pi0 = 1e4, clamped-free) on n = {', '.join(str(3 * p) for p in pers)}
-elements (n/3 per segment). Quantities: u_cr (eigen.stability from u = 0 to 9, u_step 0.25,
+The paper's L-pipe (beta = 0.5, Pi0 = 1e4, clamped-free) on
+n = {', '.join(str(3 * p) for p in pers)} elements (n/3 per segment). Quantities: u_cr
+(eigen.stability from u = 0 to 9, u_step 0.25,
 bisection to 1e-7), the static tip (X, Y) at u = 3 and u = 8 (statics.continuation), the four
 lowest complex frequencies w at u = 0 and u = 5 (eigen.spectrum; at u = 5 the first two are the
 overdamped first mode's imaginary pair). The Newton tolerance is the project's default,
 {newton_tol(12):.0e} relative to the force scale (statics.newton).
 
 **Reference**: Richardson extrapolation from {3 * a} and {3 * b} elements with the order observed
-on {3 * c}/{3 * a}/{3 * b}; its own uncertainty is taken as its distance from the {3 * b}-element value.
+on {3 * c}/{3 * a}/{3 * b}; its own uncertainty is taken as its distance from the
+{3 * b}-element value.
 
 {table(["quantity", "reference", "order used", "reference uncertainty"], ref_rows)}
 
@@ -446,6 +458,8 @@ def estimator_table(rows: list) -> tuple[str, int, int]:
 
 
 def estimators_text(rep: "Report", figs: Figures, sp_est: list, tm_est: list) -> list:
+    """Section 2: each estimate against the true error, and why an estimate is off where one is;
+    returns ((honest, total), unresolved) of the spatial and the temporal estimates."""
     tab_sp, ok_sp, n_sp = estimator_table(sp_est)
     errors = [r for r in tm_est if r[0].split(": ")[-1] != "horizon"]
     tab_tm, ok_tm, n_tm = estimator_table(errors)
@@ -549,6 +563,7 @@ class Case:
     limit: float = 0.0  # RK4 stability limit at the start (filled in)
 
     def quantities(self, run: "Run") -> dict[str, np.ndarray]:
+        """The case's measures of one run over its window."""
         q = acc.response_quantities(run.t, run.tip, run.rate, self.window, self.period,
                                     self.probes)
         return self.measures(q)
@@ -788,6 +803,7 @@ INTEGRATORS = integrators()
 
 
 def make_cases(quick: bool) -> list[Case]:
+    """The time-integration cases of section 3, from the equilibria (shorter with ``quick``)."""
     per = 4
     cases = []
     # (a) the flutter limit cycle at u = 8
@@ -860,6 +876,7 @@ def on_grid(run: Run, grid: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def horizon_between(a: Run, b: Run, grid: float) -> float | None:
+    """When two runs part (accuracy.predictability_horizon) on their common grid points."""
     ka, ta = on_grid(a, grid)
     kb, tb = on_grid(b, grid)
     common, ia, ib = np.intersect1d(ka, kb, return_indices=True)
@@ -914,6 +931,7 @@ def score(case: Case, run: Run, ref: dict) -> None:
 
 
 def work_precision(quick: bool) -> dict:
+    """Every integrator at every setting on every case, scored against the case's reference run."""
     results = {}
     for case in make_cases(quick):
         ref, check = reference_run(case, quick)
@@ -948,6 +966,7 @@ def _family(name: str) -> str:
 
 
 def wp_text(rep: "Report", figs: Figures, results: dict) -> None:
+    """Section 3: the work-precision tables and figures of work_precision's results."""
     rep.add("""
 ## 3. Work-precision: error against wall time
 
@@ -955,7 +974,8 @@ Each integrator runs each case at several settings (fixed step dt, or rtol = ato
 adaptive ones); the error of what a response summary reports is measured against a reference
 run and plotted against the wall time of the integration (this machine, one core). RK4 and HHT
 are the compiled loops of ancfpipe (dynamics.simulate; HHT with full Newton through
-stepping.run, whose Run gives its Newton iterations); DOP853, Radau and BDF are scipy.integrate.solve_ivp driven by the
+stepping.run, whose Run gives its Newton iterations); DOP853, Radau and BDF are
+scipy.integrate.solve_ivp driven by the
 compiled right-hand side (Model.first_order()) and, for Radau and BDF, the analytic Jacobian
 [[0, I], [-M^-1 (K_u + K_T(q)), -M^-1 C]] (dense, 96 states), sampled on a uniform grid by their
 dense output. Each SciPy run is stopped after {lim} (then marked with its projected time).
@@ -1009,7 +1029,8 @@ own error is measured against RK4 at twice its step (the "reference check" rows)
                          and r.status == "ok" and r.errors.get(n, 0) > 0]
                     if p:
                         x, y = zip(*sorted(p))
-                        ls = {"HHT a=0": "-", "HHT a=-0.05": "--", "HHT a=-0.3": ":"}.get(integ, "-")
+                        ls = {"HHT a=0": "-", "HHT a=-0.05": "--",
+                              "HHT a=-0.3": ":"}.get(integ, "-")
                         ax.loglog(x, y, marker=marker, color=colour, ls=ls, label=integ)
             ax.set_xlabel("wall time (s)")
             ax.set_ylabel(f"{n} error" + (" (relative)" if n in case.relative else " (absolute)"))
@@ -1037,7 +1058,8 @@ own error is measured against RK4 at twice its step (the "reference check" rows)
         note = ""
         if res.get("crossing_omega"):
             wc, wf = res["crossing_omega"], float(res["ref_q"]["frequency"])
-            note = (f"\nThe spectral estimate itself (spectra.dominant_frequency, {wf:.8g}) differs "
+            note = ("\nThe spectral estimate itself (spectra.dominant_frequency, "
+                    f"{wf:.8g}) differs "
                     f"from the reference's mean-crossing frequency ({wc:.8g}) by "
                     f"{fmt(abs(wf - wc) / wc, 2)} relative: the resolution of a "
                     f"{case.window[1] - case.window[0]:g}-unit record. Temporal errors of the "
@@ -1196,6 +1218,8 @@ STIFF_TARGET, STIFF_T_END = 1e-5, 1.0  # tip error (the tip moves ~1e-2), horizo
 
 
 def stiff_section(quick: bool) -> dict:
+    """Section 4's measurements for Pi0 = 1e2 .. 1e8: the RK4 limit, predicted and measured, what
+    each integrator costs to reach one accuracy on a forced run, and the default statics."""
     pis = (1e2, 1e4, 1e6, 1e8)
     meshes = (4,) if quick else (4, 16)
     t_end, target = STIFF_T_END, STIFF_TARGET
@@ -1279,12 +1303,14 @@ def _projected(cell) -> tuple[float, bool]:
 
 
 def replace_case(case: Case, t_end: float) -> Case:
+    """The case cut at t_end, its window the whole run."""
     from dataclasses import replace
 
     return replace(case, t_end=t_end, window=(0.0, t_end))
 
 
 def stiff_text(rep: "Report", figs: Figures, stiff: dict) -> None:
+    """Section 4: the tables and figure of stiff_section's measurements."""
     limits, costs, breaks = stiff["limits"], stiff["costs"], stiff["breaks"]
     target, t_end = STIFF_TARGET, STIFF_T_END
     lim_rows = [[f"{n}", f"{p:.0e}", fmt(rho, 4), f"{pred:.5e}", f"{lo:.5e}", f"{hi:.5e}",
@@ -1388,13 +1414,15 @@ t = 0..{t_end:g}: the tip error (max over every eighth of a forcing period) agai
 HHT with alpha = 0 at T/1024 and T/2048 extrapolated (order 2), must be <= {target:g} (the
 tip moves about 1e-2). RK4 runs at 0.8 of its limit (its error is then far below the target);
 HHT (alpha = -0.05) halves its step from T/16, Radau tightens rtol by 10 from 1e-4 until the
-target is met; BDF at rtol 1e-5, DOP853 at rtol 1e-6 (SciPy runs stopped after {STIFF_LIMIT:g} s). Each cell: setting, wall time, error,
+target is met; BDF at rtol 1e-5, DOP853 at rtol 1e-6 (SciPy runs stopped after
+{STIFF_LIMIT:g} s). Each cell: setting, wall time, error,
 Newton iterations per step. "check": HHT alpha = 0 at T/512 against the reference (its error
 should be 4x the reference's difference, far below the target).
 
 {table(["case"] + names + ["check"], cost_rows)}
 
-**Statics with the default Newton tolerance** ({D.NEWTON_TOL:g}, relative to the force scale) continued to u = 5:
+**Statics with the default Newton tolerance** ({D.NEWTON_TOL:g}, relative to the force scale)
+continued to u = 5:
 
 {table(["elements", "Pi0", "statics.continuation"], brk)}
 
@@ -1415,6 +1443,8 @@ L_SEGMENTS = """[
 def scene_text(title: str, analyses: str, *, per: int = 4, radius: float | None = None,
                beta: float = 0.5, Pi0: float = 1e4, u: float = 5.0, numerics: str = "",
                excitation: str = "") -> str:
+    """A scene file's text: the L-pipe (per elements per segment, the arc's radius), the
+    parameters, numerics, excitation and analyses given."""
     r = 2.0 / (3.0 * math.pi) if radius is None else radius
     a = (1.0 - r * math.pi / 2) / 2
     segs = L_SEGMENTS.format(a=a, r=r, na=per, nb=per)
@@ -1437,12 +1467,15 @@ u = {u!r}
 
 
 def extreme_scenes() -> list[tuple[str, str]]:
+    """(label, scene text) of every extreme case of section 5."""
     resp = "[analysis.response]\nt_end = {t}\nrecord_from = {r}\nperturb_tip = [0.0, 0.001]\n"
     exc = "[excitation]\nd0 = {d}\nomega = {w}\ndirection = \"x\"\n"
     st = "[analysis.static]\nu = {u}\n"
     return [
-        ("statics to u = 20", scene_text("statics to 20", st.format(u="[5.0, 10.0, 15.0, 20.0]"))),
-        ("stability to u = 30", scene_text("stability to 30", "[analysis.stability]\nu_max = 30.0\n")),
+        ("statics to u = 20",
+         scene_text("statics to 20", st.format(u="[5.0, 10.0, 15.0, 20.0]"))),
+        ("stability to u = 30",
+         scene_text("stability to 30", "[analysis.stability]\nu_max = 30.0\n")),
         ("dynamics at u = 12", scene_text("u 12", resp.format(t=20.0, r=10.0), u=12.0)),
         ("dynamics at u = 20", scene_text("u 20", resp.format(t=20.0, r=10.0), u=20.0)),
         ("base excitation d0 = 0.1, omega = 100",
@@ -1534,6 +1567,8 @@ CHEAP_ONLY = ("96 elements (32 + 32 + 32)",)  # extreme cases run without --erro
 
 
 def extreme_section(quick: bool, timeout: float = EXTREME_TIMEOUT) -> list:
+    """Run each extreme scene through the command line in a subprocess: (label, exit code or
+    None on timeout, result digest or last stderr line, wall time, NaN seen, traceback seen)."""
     exe = Path(sys.executable).with_name("ancfpipe")
     rows = []
     scenes = extreme_scenes()
@@ -1776,10 +1811,12 @@ marked):
 
 
 class Report:
+    """The page's Markdown, one part per section, in order."""
     def __init__(self) -> None:
         self.parts: list[str] = []
 
     def add(self, text: str) -> None:
+        """Append a part (surrounding blank lines dropped)."""
         self.parts.append(text.strip("\n") + "\n")
 
 
@@ -1818,6 +1855,7 @@ def write_set(docs: Path, rep: Report, figs: Figures) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Measure every section, then write accuracy.md and its figures into ``--out``."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(ROOT / "docs"), help="folder of accuracy.md")
     ap.add_argument("--quick", action="store_true", help="coarser and shorter (a trial run)")
@@ -1843,6 +1881,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     extreme = section("extreme cases", extreme_section, args.quick)
     blas = blas_threads_effect()
     wall = time.perf_counter() - t_start
+    quick = ("**Quick trial run (`--quick`): coarser meshes, shorter runs; not the report.**"
+             if args.quick else "")
+    took = ", ".join(f"{k} {v:.0f} s" for k, v in sections.items())
     page = Report()
     page.add(f"""<!-- Generated by `make report` (bench/report.py): do not edit by hand. -->
 # Accuracy: error against run time
@@ -1851,8 +1892,8 @@ Every number on this page was measured by one run of `make report` started {star
 {machine()}, Python {platform.python_version()}, NumPy {np.__version__}, SciPy {scipy.__version__},
 ancfpipe {__version__}; OPENBLAS_NUM_THREADS = {os.environ.get("OPENBLAS_NUM_THREADS")}
 ({"given" if _BLAS_GIVEN is not None else "set by the driver"}; section 7).
-{"**Quick trial run (`--quick`): coarser meshes, shorter runs; not the report.**" if args.quick else ""}
-The whole run took **{wall / 60:.1f} minutes** ({", ".join(f"{k} {v:.0f} s" for k, v in sections.items())}).
+{quick}
+The whole run took **{wall / 60:.1f} minutes** ({took}).
 All quantities are dimensionless (lengths / L, time tau of eq. 4). The machine is shared with
 other work; wall times are what this run saw.
 """)
@@ -1878,6 +1919,7 @@ other work; wall times are what this run saw.
 
 
 def extreme_text(rep: "Report", rows: list) -> None:
+    """Section 5: the table of extreme_section's rows."""
     body = [[lb, "timeout" if c is None else str(c), w.replace("|", "/"), fmt(wl, 3),
              "yes" if n else "no", "yes" if t else "no"] for lb, c, w, wl, n, t in rows]
     rep.add(f"""

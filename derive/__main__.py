@@ -93,7 +93,8 @@ def check(outdir: Path, files: dict[str, str]) -> int:
     extra = sorted(p.name for p in outdir.glob("*") if p.is_file() and p.name not in files)
     for name in extra:
         bad += 1
-        print(f"check-generated: {outdir}/{name} is not produced by the derivation", file=sys.stderr)
+        print(f"check-generated: {outdir}/{name} is not produced by the derivation",
+              file=sys.stderr)
     if bad:
         print(f"check-generated: {bad} file(s) differ; run `make generate` and commit generated/",
               file=sys.stderr)

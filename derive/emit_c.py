@@ -113,7 +113,8 @@ def lower(variant: lagrange.Variant, k: lagrange.KernelExpr,
         body.append("    const double xi = rule->x[g];")
         body.append("    const double wl = rule->w[g] * l;")
         body += ["    " + s for s in shapes]
-        body += [f"    const double {printer.doprint(s)} = {printer.doprint(e)};" for s, e in points]
+        body += [f"    const double {printer.doprint(s)} = {printer.doprint(e)};"
+                 for s, e in points]
         body += ["    " + s for s in lines]
         body += [f"    out[{idx}] += wl * ({printer.doprint(e)});" for (idx, _), e in
                  zip(inner, reduced)]
@@ -139,9 +140,10 @@ def lower(variant: lagrange.Variant, k: lagrange.KernelExpr,
         used_args.add("t")
     head = [f"/* {k.name}: {k.doc}; eq. {k.eq}. out[{k.size}]"
             + (", row-major: out[8*i + j] = d r_i / d y_j */" if cols > 1 else " */")]
-    sig = (f"void ap_{prefix or variant.name}_{k.name}(double *restrict out, const double *restrict q, "
-           "const double *restrict qd,\n    const double *restrict qdd, const double *restrict "
-           "ref, const double *restrict p, double t,\n    const ap_rule *restrict rule)")
+    sig = (f"void ap_{prefix or variant.name}_{k.name}(double *restrict out, "
+           "const double *restrict q, const double *restrict qd,\n"
+           "    const double *restrict qdd, const double *restrict ref, const double *restrict p, "
+           "double t,\n    const ap_rule *restrict rule)")
     pro = [f"(void){a};" for a in ARGS[1:] if a not in used_args]
     if needs_l:
         pro.append("const double l = ref[8];")
@@ -159,7 +161,8 @@ def _words(s: str) -> set[str]:
 
 def _shape_lines(need: set[sp.Symbol], printer: KernelPrinter) -> list[str]:
     """Shape-function values at xi, in Horner form with il = 1/l (no division in the loop)."""
-    groups = ((kin.N, shape.hermite()), (kin.dN, shape.hermite_dx(1)), (kin.ddN, shape.hermite_dx(2)))
+    groups = ((kin.N, shape.hermite()), (kin.dN, shape.hermite_dx(1)),
+              (kin.ddN, shape.hermite_dx(2)))
     il = sp.Symbol("il", positive=True)
     p = KernelPrinter({shape.xi: "xi", shape.l: "l", il: "il"})
     lines = []
@@ -254,6 +257,7 @@ def kernel_info(k: lagrange.KernelExpr, function: str) -> str:
 
 
 def law_function(law: lagrange.Law) -> str:
+    """The C name of a time law's function, ap_law_<name>."""
     return f"ap_law_{law.name}"
 
 

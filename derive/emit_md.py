@@ -266,7 +266,8 @@ def derivation_md(banner: str, counts: dict, table: dict) -> str:
             "(`ap_<variant>_kernels`) gives every kernel's role, size and flags.", "",
             "Operation counts (SymPy `count_ops`) per quadrature point plus boundary, before "
             "and after common-subexpression elimination:", "",
-            "| variant | kernel | outputs | ops before CSE | ops after CSE |", "|---|---|---|---|---|"]
+            "| variant | kernel | outputs | ops before CSE | ops after CSE |",
+            "|---|---|---|---|---|"]
     for vname, ks in counts.items():
         for kname, c in ks.items():
             out.append(f"| {vname} | {kname} | {c['outputs']} | {c['ops_before']} | "

@@ -36,6 +36,7 @@ class Reference:
 
     @property
     def g0(self) -> sp.Expr:
+        """|r0'|^2, the reference metric."""
         return kin.metric(self.r_p)
 
     @property
@@ -45,6 +46,7 @@ class Reference:
 
     @property
     def kappa0(self) -> sp.Expr:
+        """The signed reference curvature."""
         return kin.signed_curvature(self.r_p, self.r_pp)
 
 

@@ -94,6 +94,7 @@ class Variant:
 
     @property
     def name(self) -> str:
+        """E.g. curved_flow_none: the C prefix of the variant's kernels."""
         return "_".join(
             ("curved" if self.curved else "straight",
              "flow" if self.flow else "noflow",
@@ -102,6 +103,7 @@ class Variant:
 
     @property
     def reference(self) -> energies.Reference:
+        """The reference geometry: curved or straight (g0 = 1, kappa0 = 0)."""
         return energies.CURVED if self.curved else energies.STRAIGHT
 
     def specialise(self, expr):
@@ -270,6 +272,7 @@ class KernelExpr:
 
     @property
     def size(self) -> int:
+        """Number of outputs: 8 (a vector) or 64 (a matrix, row-major)."""
         return self.interior.rows * self.interior.cols
 
     def _parts(self) -> tuple[list[sp.Expr], set[sp.Symbol]]:

@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: MIT
-"""Provenance of the generated files: input hash, versions, banner, manifest (no dates, no paths)."""
+"""Provenance of the generated files: input hash, versions, banner, manifest (no dates or
+paths)."""
 
 from __future__ import annotations
 

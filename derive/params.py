@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: MIT
-"""The one table of model parameters: symbol, unit, meaning, equation (feeds C, docs and runtime)."""
+"""The one table of model parameters: symbol, unit, meaning, equation (feeds the C, the docs
+and the runtime)."""
 
 from __future__ import annotations
 
@@ -39,7 +40,8 @@ PARAMS: tuple[Param, ...] = (
     Param("beta", r"\beta", "1", "mass ratio, beta = M/(M+m)", "(4)"),
     Param("Pi0", r"\Pi_0", "1", "axial stiffness, Pi0 = A_p L^2 / I", "(4)", 1.0e4),
     Param("d0", "d_0", "1", "base excitation amplitude, d0 = D0/L", "(4)"),
-    Param("omega", r"\omega", "1", "excitation frequency, omega = Omega ((M+m) L^4/EI)^(1/2)", "(4)"),
+    Param("omega", r"\omega", "1", "excitation frequency, omega = Omega ((M+m) L^4/EI)^(1/2)",
+          "(4)"),
     Param("ex", "e_x", "1", "X component of the unit excitation direction e", "(A.1)", 1.0),
     Param("ey", "e_y", "1", "Y component of the unit excitation direction e", "(A.1)"),
 )

@@ -11,6 +11,7 @@ import pytest  # noqa: E402
 
 @pytest.fixture
 def rng() -> np.random.Generator:
+    """A NumPy generator with a fixed seed: every run draws the same states."""
     return np.random.default_rng(20211115)
 
 

@@ -83,7 +83,8 @@ def appendix_a():
     """Lambdified (interior density per unit x, outflow term) in the element coordinates.
 
     Both take (q, qd, qdd, q0, p, wd, wdd, n, dn, ddn): p the values of
-    APPENDIX_PARAMETERS [u, beta, Pi0, d0, omega, ex, ey], wd and wdd the base velocity and acceleration along e,
+    APPENDIX_PARAMETERS [u, beta, Pi0, d0, omega, ex, ey], wd and wdd the base velocity and
+    acceleration along e,
     n, dn, ddn the shape-function values at the point. Each returns, concatenated: the residual
     (8), d/dq, d/dq_dot, d/dq_dd (64 each), d/du (8), d/d(w_b_dd) (8), and for the interior
     also dU_el/dq (8) and its Hessian (64).

@@ -45,22 +45,26 @@ COARSE_L_GEOMETRY = l_geometry(2)
 
 
 def straight_cantilever(beta: float, elements: int = 12, **kw) -> Model:
+    """A clamped-free straight pipe of unit length (Pi0 = 1e4), with the flow kernels."""
     return Model(straight_pipe(1.0, elements), (Support(0, "clamped"),),
                  Parameters(beta=beta, Pi0=1e4, **kw), flow=True)
 
 
 def l_cantilever(beta: float = 0.5, per_segment: int = 4, **kw) -> Model:
+    """The paper's clamped L-pipe (Pi0 = 1e4), with flow; with the base kernels if d0 is given."""
     return Model(paper_l_pipe(per_segment), (Support(0, "clamped"),),
                  Parameters(beta=beta, Pi0=1e4, **kw), flow=True, base=kw.get("d0", 0) != 0)
 
 
 def pinned_pinned(beta: float = 0.5, elements: int = 12) -> Model:
+    """A straight pipe of unit length pinned at both ends (Pi0 = 1e4), with flow."""
     pipe = straight_pipe(1.0, elements)
     return Model(pipe, (Support(0, "pinned"), Support(pipe.tip_node, "pinned")),
                  Parameters(beta=beta, Pi0=1e4), flow=True)
 
 
 def table1(per_straight: int = 8, per_arc: int = 4) -> Model:
+    """The clamped L-pipe of Table 1 (steel, empty: beta = 0) made dimensionless by its length."""
     d = units.to_dimensionless(TABLE1, TABLE1_L)
     pipe = l_pipe(0.9 / TABLE1_L, 0.127 / TABLE1_L, 0.9 / TABLE1_L,
                   elements=(per_straight, per_arc, per_straight))

@@ -123,7 +123,8 @@ def test_sweep_error_estimate_is_the_samples_temporal_error(tmp_path):
     base = PointSpec(token="t", pipe=model.pipe, supports=tuple(model.supports),
                         params=model.params, flow=model.flow, base=model.base,
                         gauss_points=model.gauss_points, analysis=scene.analyses["bifurcation"],
-                        numerics=scene.numerics, perturb=an.bifurcation._sweep_perturbation(scene, model),
+                        numerics=scene.numerics,
+                        perturb=an.bifurcation._sweep_perturbation(scene, model),
                         q_eq=q)
     warm = None
     for v in (20.0, 45.0):  # the state the sweep hands to omega = 70

@@ -82,7 +82,8 @@ def swept(integrator: str, omega: float, d0: float):
     params = replace(model.params, u=SWEEP_U, d0=d0, omega=omega)
     spec = sweep_point.PointSpec(f"physical-values-{integrator}-{d0}", model.pipe,
                               tuple(model.supports), params, True, True, model.gauss_points, a,
-                              Numerics(integrator=integrator), analyses.bifurcation.SWEEP_PERTURBATION, q)
+                              Numerics(integrator=integrator),
+                              analyses.bifurcation.SWEEP_PERTURBATION, q)
     samples, state = sweep_point.sweep_point(spec, omega, None)
     n = model.n_free
     tip = np.array(tip_slots(model))

@@ -290,8 +290,8 @@ def test_run_prints_the_estimate_when_long(tmp_path, monkeypatch, capsys):
     """`ancfpipe run` reports the estimate as a progress line above PROGRESS_AFTER (lowered
     here so that a quick run shows it), before the analyses start."""
     monkeypatch.setattr(budget, "PROGRESS_AFTER", 0.0)
-    code = cli.main(["run", os.fspath(scenes.path("l_pipe")), "-o", os.fspath(tmp_path), "--analyses",
-                     "static"])
+    code = cli.main(["run", os.fspath(scenes.path("l_pipe")), "-o", os.fspath(tmp_path),
+                     "--analyses", "static"])
     err = capsys.readouterr().err.splitlines()
     assert code == 0
     first = next(i for i, line in enumerate(err) if "estimated" in line)

@@ -61,7 +61,8 @@ def test_sweep_perturbation_defaults_to_the_papers():
     model_scene = scene({"bifurcation": {"parameter": "u", "start": 1.0, "stop": 2.0,
                                          "step": 1.0}})
     model = model_scene.model()
-    assert analyses.bifurcation._sweep_perturbation(model_scene, model) == analyses.bifurcation.SWEEP_PERTURBATION
+    assert (analyses.bifurcation._sweep_perturbation(model_scene, model)
+            == analyses.bifurcation.SWEEP_PERTURBATION)
     given = scene({"response": {"t_end": 1.0, "perturb_tip": [0.002, 0.0]}}, u=1.0)
     assert analyses.bifurcation._sweep_perturbation(given, given.model()) == (0.002, 0.0)
 

@@ -82,7 +82,8 @@ def test_scene_run_returns_typed_results_equal_to_the_folder_run(tmp_path):
     assert mem.static.free(q).size == q.size - 4
     np.testing.assert_array_equal(mem.static.full(mem.static.free(q)), q)
     case = ancfpipe.load(ROOT / "runtime/scenes/l_pipe.toml")
-    assert isinstance(case, Case) and case.title == Case.load(ROOT / "runtime/scenes/l_pipe.toml").title
+    assert isinstance(case, Case)
+    assert case.title == Case.load(ROOT / "runtime/scenes/l_pipe.toml").title
     assert case.title.startswith("Paper L-pipe")
 
 

@@ -336,7 +336,8 @@ UNRELATED = {
     ("lyapunov", "lyapunov", "transient"): "time run before the exponent's vectors start",
 }
 SOLVERS = ("statics", "eigen", "continuation", "map_continuation", "accuracy", "shooting",
-           "lyapunov", "integrators", "dynamics", "stepping", "steady", "classify", "sweeps", "timestep",
+           "lyapunov", "integrators", "dynamics", "stepping", "steady", "classify", "sweeps",
+           "timestep",
            "analyses.common", "analyses.sweep_point", "analyses.response_error")
 
 

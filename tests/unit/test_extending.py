@@ -123,7 +123,8 @@ for name, pipe in (("straight", straight_pipe(1.0, 8)), ("l_pipe", paper_l_pipe(
     m.set(cf=cf)
     w = eigen.spectrum(m, m.q0[m.free]).w
     out[name] = {"w0": w0.real.tolist(), "re": w.real.tolist(), "im": w.imag.tolist()}
-m = Model(straight_pipe(1.0, 8), (Support(0, "clamped"),), Parameters(beta=0.2, extra=(("cf", cf),)))
+m = Model(straight_pipe(1.0, 8), (Support(0, "clamped"),),
+          Parameters(beta=0.2, extra=(("cf", cf),)))
 n = m.n_free
 mode = eigen.spectrum(m, m.q0[m.free], with_modes=True).modes.real[m.free][:, 0]
 y0 = np.r_[m.q0[m.free] + 1e-4 * mode / abs(mode).max(), np.zeros(n)]
@@ -256,7 +257,8 @@ def digests(root: Path, files: list[str]) -> dict[str, str]:
 def run(cmd: list[str], cwd: Path, **env) -> str:
     proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=TIMEOUT,
                           env=os.environ | env)
-    assert proc.returncode == 0, f"{' '.join(cmd)} failed:\n{proc.stdout[-2000:]}{proc.stderr[-3000:]}"
+    assert proc.returncode == 0, (f"{' '.join(cmd)} failed:\n"
+                                  f"{proc.stdout[-2000:]}{proc.stderr[-3000:]}")
     return proc.stdout
 
 
@@ -416,7 +418,8 @@ def test_patched_build_runs_every_analysis_kind(example, request, shipped_smoke)
     """Static, modes, stability, response, bifurcation and continuation run on the patched
     build with the new term on, where their numbers move, and off, where they are the
     shipped build's (to roundoff and the solvers' tolerances: the regenerated C evaluates
-    the same sums in another order; measured 2e-10 at most); a dissipation leaves the statics as they were."""
+    the same sums in another order; measured 2e-10 at most); a dissipation leaves the statics
+    as they were."""
     build = request.getfixturevalue(example)
     probe = json.loads(run([sys.executable, "-c", SMOKE_PROBE, SMOKE_SCENE, build["parameter"],
                             str(build["value"])], build["copy"].parent,

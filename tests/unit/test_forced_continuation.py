@@ -153,7 +153,8 @@ def test_period_doubling_of_the_forced_l_pipe_is_located_and_confirmed_by_runs()
     1e-8; stable before it, unstable after. Independent check by plain runs from the
     branch's orbits nudged off them (rates + 1e-2; tau = 150 dropped, 20 sampled): about
     0.3 below it (|mu| = 0.98) the strobe samples return to one cluster, about 0.4 above it
-    (|mu| = 1.03) they settle on two (classify.steady_motion): a period doubling. (From rest the pipe reaches a
+    (|mu| = 1.03) they settle on two (classify.steady_motion): a period doubling. (From rest
+    the pipe reaches a
     coexisting period-2 motion already at omega = 29.6, where shooting from the rest state
     fails: the first orbit is found at omega = 29.)"""
     from ancfpipe.classify import steady_motion

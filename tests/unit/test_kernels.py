@@ -140,7 +140,8 @@ def test_potential_tangent_symmetric(rng, rule):
 
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_specialised_variants_equal_the_general_kernel(case, rng, rule):
-    """Every variant equals curved_flow_base where its assumptions hold (u = 0, d0 = 0, kappa0 = 0)."""
+    """Every variant equals curved_flow_base where its assumptions hold (u = 0, d0 = 0,
+    kappa0 = 0)."""
     ref = CASES[case]
     y = states(ref, rng, far=True)
     for variant in VARIANTS:

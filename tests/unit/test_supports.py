@@ -148,8 +148,8 @@ def test_clamp_that_holds_the_stretch_converges_at_first_order_only():
     (measured 14.39443 and 14.39442)."""
     held = [_arc_frequencies("clamped", n)[1] for n in (8, 16, 32, 64)]
     free = [_arc_frequencies("clamped-free-stretch", n)[1] for n in (4, 8, 16, 32)]
-    ratio_held = (held[1] - held[0]) / (held[2] - held[1]), (held[2] - held[1]) / (held[3] - held[2])
-    ratio_free = (free[1] - free[0]) / (free[2] - free[1]), (free[2] - free[1]) / (free[3] - free[2])
+    ratio_held = [(b - a) / (c - b) for a, b, c in zip(held, held[1:], held[2:])]
+    ratio_free = [(b - a) / (c - b) for a, b, c in zip(free, free[1:], free[2:])]
     assert all(1.7 < r < 2.5 for r in ratio_held), ratio_held
     assert all(r > 12.0 for r in ratio_free), ratio_free
     assert abs((2 * held[3] - held[2]) - free[3]) < 1e-4
