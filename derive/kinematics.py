@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import sympy as sp
 
-from . import shape
-
 # Values of the shape functions and their x-derivatives at the current quadrature point.
 N = sp.symbols("N0:4", real=True)
 dN = sp.symbols("dN0:4", real=True)
@@ -31,11 +29,6 @@ acc = sp.Matrix(sp.symbols("ax ay", real=True))  # S q_dd
 r0 = sp.Matrix(sp.symbols("r0x r0y", real=True))  # S q0
 r0p = sp.Matrix(sp.symbols("r0px r0py", real=True))  # S' q0
 r0pp = sp.Matrix(sp.symbols("r0ppx r0ppy", real=True))  # S'' q0
-
-
-def interpolate(values: tuple[sp.Expr, ...] | list[sp.Expr], coords) -> sp.Matrix:
-    """S(values) coords: sum_a values[a] [coords[2a], coords[2a+1]] (eq. A.1)."""
-    return shape.S_matrix(list(values)) * sp.Matrix(coords)
 
 
 def cross(a: sp.Matrix, b: sp.Matrix) -> sp.Expr:

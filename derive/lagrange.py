@@ -20,7 +20,7 @@ point's integrand is derived once and looped over in C (docs/model.md,
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 
 import sympy as sp
@@ -135,7 +135,6 @@ class Terms:
     outflow_momentum_start: sp.Matrix  # the same at x = 0 (a = -1)
     outflow_energy: sp.Matrix  # (dv_F/dq_dot - dv_P/dq_dot): zero, so the 4th term vanishes
     base_velocity_residue: sp.Matrix  # int of all w_b_dot terms over the element: zero
-    extras: dict = field(default_factory=dict)
 
 
 def derive_terms(variant: Variant = GENERAL) -> Terms:

@@ -56,14 +56,6 @@ OTHER_SYMBOLS: tuple[tuple[str, str, str], ...] = (
 )
 
 
-def param(name: str) -> Param:
-    """Look up a parameter by name."""
-    for p in PARAMS:
-        if p.name == name:
-            return p
-    raise KeyError(name)
-
-
 def symbols() -> dict[str, sp.Symbol]:
     """All parameter symbols by name."""
     return {p.name: p.symbol for p in PARAMS}

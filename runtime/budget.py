@@ -41,14 +41,7 @@ import numpy as np
 from . import defaults as D
 from .defaults import Numerics
 from .errors import InputError
-from .memory import (  # noqa: F401 (budget.size, budget.memory_limit: the same names)
-    SAFE_RAM_SHARE,
-    memory_guard,
-    memory_limit,
-    out_of_memory,
-    physical_memory,
-    size,
-)
+from .memory import SAFE_RAM_SHARE, memory_limit, physical_memory, size
 from .scene import (
     BifurcationAnalysis,
     ContinuationAnalysis,

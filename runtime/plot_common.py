@@ -26,9 +26,6 @@ _NO_FORCING = "autonomous: no forcing period"
 # --------------------------------------------------------------------------- file output
 
 
-_atomic_write_bytes = atomic.write_bytes
-
-
 def _new_figure(width: float, height: float) -> Figure:
     """A stand-alone Agg figure (no pyplot, no global state) with constrained layout."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -44,7 +41,7 @@ def _save(fig: Figure, path: PathLike, dpi: int) -> Path:
     target = Path(path)
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=dpi)
-    _atomic_write_bytes(target, buffer.getvalue())
+    atomic.write_bytes(target, buffer.getvalue())
     return target
 
 

@@ -18,9 +18,9 @@ from matplotlib.cm import ScalarMappable
 from matplotlib.colors import LinearSegmentedColormap, Normalize
 from matplotlib.lines import Line2D
 
+from . import atomic
 from .plot_common import (
     PathLike,
-    _atomic_write_bytes,
     _complex_frequencies,
     _mode_colour,
     _new_figure,
@@ -400,5 +400,5 @@ def gallery_index(
         if caption:
             lines += [caption, ""]
     target = Path(path)
-    _atomic_write_bytes(target, "\n".join(lines).encode("utf-8"))
+    atomic.write_text(target, "\n".join(lines))
     return target

@@ -46,9 +46,6 @@ from .units import Physical, velocity_to_u
 LENGTH_TOL = 1e-6
 #: Largest number of parameter values a bifurcation sweep may have.
 MAX_SWEEP_POINTS = 100_000
-#: Fewest and most Gauss points per element (defaults.MIN_GAUSS_POINTS: why 4).
-MIN_GAUSS_POINTS = D.MIN_GAUSS_POINTS
-MAX_GAUSS_POINTS = D.MAX_GAUSS_POINTS
 
 _TOP_KEYS = ("title", "description", "geometry", "supports", "parameters", "physical",
              "excitation", "analysis", "numerics")
@@ -143,13 +140,13 @@ def _numerics(top: _Table) -> Numerics:
     if t is None:
         return Numerics()
     gauss_points = t.get("gauss_points", ranged=False)
-    if not MIN_GAUSS_POINTS <= gauss_points <= MAX_GAUSS_POINTS:
+    if not D.MIN_GAUSS_POINTS <= gauss_points <= D.MAX_GAUSS_POINTS:
         why = (": fewer points do not integrate the element's mass matrix exactly (S^T S is of "
                "degree 6, an n-point Gauss rule is exact to degree 2 n - 1) and leave it singular"
-               if gauss_points < MIN_GAUSS_POINTS else "")
-        raise t.error("gauss_points", f"must be in {MIN_GAUSS_POINTS}..{MAX_GAUSS_POINTS}, got "
-                      f"{gauss_points}{why}", f"give gauss_points in {MIN_GAUSS_POINTS}.."
-                      f"{MAX_GAUSS_POINTS} (the default is {D.GAUSS_POINTS})")
+               if gauss_points < D.MIN_GAUSS_POINTS else "")
+        raise t.error("gauss_points", f"must be in {D.MIN_GAUSS_POINTS}..{D.MAX_GAUSS_POINTS}, got "
+                      f"{gauss_points}{why}", f"give gauss_points in {D.MIN_GAUSS_POINTS}.."
+                      f"{D.MAX_GAUSS_POINTS} (the default is {D.GAUSS_POINTS})")
     numerics = Numerics(gauss_points=gauss_points, **{
         key: t.get(key) for key in D.keys("numerics") if key != "gauss_points"})
     for key, user in INTEGRATOR_KEYS.items():  # a key the chosen integrator does not read

@@ -8,9 +8,9 @@ import re
 import numpy as np
 import pytest
 import tomllib
+from ancfpipe.defaults import MIN_GAUSS_POINTS
 from ancfpipe.errors import InputError
 from ancfpipe.scene import (
-    MIN_GAUSS_POINTS,
     BifurcationAnalysis,
     ModesAnalysis,
     Numerics,
