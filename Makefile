@@ -42,10 +42,10 @@ generate: $(STAMP)  ## regenerate generated/ from derive/ (deterministic), then 
 	$(PY) -m derive -o generated
 	$(MAKE) build
 
+# the derivation's own check: it refuses (exit 2) under another SymPy or Python than
+# generated/MANIFEST.json names, else fails (exit 1, with a diff) if generated/ is stale
 check-generated: install  ## fail if regenerating would change generated/
-	@tmp=$$(mktemp -d) && $(PY) -m derive -o $$tmp && \
-	  if diff -ru generated $$tmp; then rm -rf $$tmp; \
-	  else rm -rf $$tmp; echo "generated/ is stale: run 'make generate' and commit it" >&2; exit 1; fi
+	$(PY) -m derive --check -o generated
 
 lint: install  ## the runtime's layers (import-linter's contract in pyproject.toml) and ruff on every .py
 	$(VENV)/bin/lint-imports

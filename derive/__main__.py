@@ -71,16 +71,31 @@ def write(outdir: Path, files: dict[str, str]) -> list[str]:
     return written
 
 
-def check(outdir: Path, files: dict[str, str]) -> int:
-    """Compare with the committed files; refuse on a SymPy/Python version mismatch."""
+def version_mismatch(outdir: Path) -> str | None:
+    """Why ``outdir`` cannot be compared here: its MANIFEST.json names another SymPy or Python
+    than this one (both enter the output, so a comparison would show a false difference)."""
     man_path = outdir / "MANIFEST.json"
-    if man_path.exists():
-        man = json.loads(man_path.read_text(encoding="utf-8"))
-        if man.get("sympy") != sp.__version__:
-            print(f"check-generated: generated/ was made with sympy {man.get('sympy')}, this is "
-                  f"sympy {sp.__version__}; install the pinned version (pip install -e .[derive])",
-                  file=sys.stderr)
-            return 2
+    if not man_path.exists():
+        return None
+    man = json.loads(man_path.read_text(encoding="utf-8"))
+    made = (man.get("sympy"), man.get("python"))
+    here = (sp.__version__, manifest.python_version())
+    if made == here:
+        return None
+    return (f"check-generated: {outdir} was made with sympy {made[0]} on Python {made[1]}, this "
+            f"is sympy {here[0]} on Python {here[1]}; use the pinned sympy (pip install -e "
+            f".[derive]) and Python {made[1]}, or regenerate with `make generate` and commit it")
+
+
+def check(outdir: Path) -> int:
+    """Derive and compare with the files in ``outdir`` (``make check-generated``): 0 if they
+    are equal, 1 (with a diff) if not, 2 without deriving on a SymPy or Python version
+    mismatch (version_mismatch)."""
+    why = version_mismatch(outdir)
+    if why:
+        print(why, file=sys.stderr)
+        return 2
+    files = render()
     bad = 0
     for name, text in files.items():
         path = outdir / name
@@ -109,11 +124,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("-o", "--outdir", type=Path, default=REPO / "generated")
     ap.add_argument("--check", action="store_true", help="verify instead of writing")
     args = ap.parse_args(argv)
+    if args.check:
+        return check(args.outdir)
     t0 = time.perf_counter()
     files = render()
     dt = time.perf_counter() - t0
-    if args.check:
-        return check(args.outdir, files)
     written = write(args.outdir, files)
     print(f"derive: {len(files)} files in {dt:.1f} s; rewrote {len(written)}: "
           f"{', '.join(written) or 'none'}", file=sys.stderr)
