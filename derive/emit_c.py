@@ -57,13 +57,14 @@ class KernelPrinter(C99CodePrinter):
 
 @dataclass(frozen=True)
 class LoweredKernel:
-    """C text of one kernel and its operation counts."""
+    """C text of one kernel, its operation counts and the parameters it reads."""
 
     name: str
     code: str
     ops_before: int
     ops_after: int
     outputs: int
+    params: tuple[str, ...] = ()  # the C enums of the p slots it reads, in slot order
 
 
 def _used(symbols_in_code: set[sp.Symbol], defs: list[tuple[sp.Symbol, sp.Expr]]):
@@ -152,7 +153,8 @@ def lower(variant: lagrange.Variant, k: lagrange.KernelExpr,
     pro += [f"const double {p.name} = p[{p.c_enum}];" for p in params]
     pro.append(f"for (int i = 0; i < {k.size}; ++i) out[i] = 0.0;")
     text = "\n".join(head + [sig, "{"] + ["    " + s for s in pro + body] + ["}"]) + "\n"
-    return LoweredKernel(k.name, text, int(ops_before), int(ops_after), len(inner) + len(bound))
+    return LoweredKernel(k.name, text, int(ops_before), int(ops_after), len(inner) + len(bound),
+                         tuple(p.c_enum for p in params))
 
 
 def _words(s: str) -> set[str]:
@@ -180,30 +182,54 @@ def reference_name(curved: bool) -> str:
     return "curved" if curved else "straight"
 
 
-def shared(curved: bool) -> dict[str, lagrange.KernelExpr]:
-    """Kernels identical in every variant of one reference that has them (elastic, mass, base
-    inertia): emitted once, in generated/ap_<reference>_shared.c."""
-    found: dict[str, list[lagrange.KernelExpr]] = {}
+def _by_name(curved: bool) -> dict[str, list[tuple[str, lagrange.KernelExpr]]]:
+    """Kernel name -> [(variant name, kernel)] over the variants of one reference."""
+    found: dict[str, list[tuple[str, lagrange.KernelExpr]]] = {}
     for v in lagrange.VARIANTS:
         if v.curved == curved:
             for k in lagrange.kernels(v):
-                found.setdefault(k.name, []).append(k)
+                found.setdefault(k.name, []).append((v.name, k))
+    return found
+
+
+def _same(a: lagrange.KernelExpr, b: lagrange.KernelExpr) -> bool:
+    return a.interior == b.interior and a.end == b.end and a.start == b.start
+
+
+def shared(curved: bool) -> dict[str, lagrange.KernelExpr]:
+    """Kernels identical in every variant of one reference that has them (elastic, mass, base
+    inertia, the flow's terms): emitted once, in generated/ap_<reference>_shared.c."""
     out = {}
-    for name, ks in found.items():
-        first = ks[0]
-        if len(ks) > 1 and all(k.interior == first.interior and k.end == first.end
-                               and k.start == first.start for k in ks[1:]):
+    for name, found in _by_name(curved).items():
+        first = found[0][1]
+        if len(found) > 1 and all(_same(k, first) for _, k in found[1:]):
             out[name] = first
     return out
 
 
+def _parameters(slots: set[str]) -> str:
+    """``p[AP_P_U], p[AP_P_BETA]`` in slot order, or "no parameter"."""
+    named = [f"p[{p.c_enum}]" for p in PARAMS if p.c_enum in slots]
+    return ", ".join(named) if named else "no parameter"
+
+
 def shared_file(curved: bool, banner: str):
-    """Text of generated/ap_<reference>_shared.c and its lowered kernels."""
+    """Text of generated/ap_<reference>_shared.c and its lowered kernels; its head says which
+    variants use each kernel and which parameters each reads."""
     ref = reference_name(curved)
     variant = lagrange.Variant(curved=curved, flow=True, base=True)
     lowered = [lower(variant, k, prefix=ref) for k in shared(curved).values()]
-    parts = [banner, f"/* Kernels shared by every {ref}-reference variant (they depend on "
-             "neither u nor the excitation). */",
+    users = {name: [v for v, _ in found] for name, found in _by_name(curved).items()}
+    every = sorted({v.name for v in lagrange.VARIANTS if v.curved == curved})
+    width = max(len(k.name) for k in lowered)
+    rows = [f"   {k.name:<{width}}  {_parameters(set(k.params))}; "
+            + (f"every {ref} variant" if sorted(users[k.name]) == every
+               else ", ".join(users[k.name]))
+            for k in lowered]
+    parts = [banner, f"/* Kernels shared by the {ref}-reference variants: each is the same "
+             "function in every variant that has it,\n   so it is emitted once here and named "
+             "in those variants' tables. Each kernel, the slots of p it reads\n   and the "
+             "variants that use it:", *rows, "*/",
              '#include <math.h>', '#include "ancfpipe_kernels.h"', ""]
     parts += [k.code for k in lowered]
     return "\n".join(parts), lowered
@@ -226,11 +252,13 @@ def variant_file(variant: lagrange.Variant, banner: str, derive_hash: str):
             own.append(k)
     lowered = [lower(variant, k) for k in own]
     have |= {k.name: f"ap_{variant.name}_{k.name}" for k in lowered}
+    reads = _parameters({s for k in lowered for s in k.params})
     parts = [banner, f'/* Element kernels, variant "{variant.name}": reference '
              f'{"curved" if variant.curved else "straight (g0 = 1, kappa0 = 0)"}, '
              f'{"with flow" if variant.flow else "no flow (u = 0)"}, '
-             f'{"base excitation" if variant.base else "no excitation"}. Kernels named '
-             f'ap_{ref}_* are in ap_{ref}_shared.c. */',
+             f'{"base excitation" if variant.base else "no excitation"}.\n   The kernels '
+             f'of this file read {reads};\n   those named ap_{ref}_* are in '
+             f'ap_{ref}_shared.c, which lists what each of them reads. */',
              '#include <math.h>', '#include <stddef.h>', '#include "ancfpipe_kernels.h"', ""]
     parts += [k.code for k in lowered]
     rows = ",\n".join("    " + kernel_info(k, have[k.name]) for k in ks)
