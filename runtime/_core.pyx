@@ -152,8 +152,9 @@ def element_kernel(str variant, str kernel, double[::1] q, double[::1] qd, doubl
     cdef const ap_kernel_info *k = _lookup(variant, kernel)
     if k == NULL:
         raise KeyError(f"variant {variant} has no {kernel} (identically zero)")
-    if q.shape[0] != 8 or qd.shape[0] != 8 or qdd.shape[0] != 8 or ref.shape[0] != 9:
-        raise ValueError("q, qd, qdd need 8 values and ref 9")
+    if (q.shape[0] != AP_NDOF or qd.shape[0] != AP_NDOF or qdd.shape[0] != AP_NDOF
+            or ref.shape[0] != AP_NREF):
+        raise ValueError(f"q, qd, qdd need {AP_NDOF} values and ref {AP_NREF}")
     if p.shape[0] != AP_NPARAM or x.shape[0] != w.shape[0]:
         raise ValueError(f"p needs {AP_NPARAM} values; x and w the same length")
     cdef ap_rule rule
@@ -163,7 +164,7 @@ def element_kernel(str variant, str kernel, double[::1] q, double[::1] qd, doubl
     out = np.empty(k.size)
     cdef double[::1] o = out
     k.fn(&o[0], &q[0], &qd[0], &qdd[0], &ref[0], &p[0], t, &rule)
-    return out.reshape(8, 8) if k.size == 64 else out
+    return out.reshape(AP_NDOF, AP_NDOF) if k.size == AP_NDOF * AP_NDOF else out
 
 
 def time_law(str variant, str kernel, double[::1] p, double t):
@@ -233,8 +234,9 @@ cdef class Assembly:
         cdef int e, c
         cdef const ap_kernel_info *k
         self.n_el = refs.shape[0]
-        if dofs.shape[0] != self.n_el or len(variants) != self.n_el or refs.shape[1] != 9:
-            raise ValueError("variants, refs (n_el, 9) and dofs (n_el, 8) must agree")
+        if dofs.shape[0] != self.n_el or len(variants) != self.n_el or refs.shape[1] != AP_NREF:
+            raise ValueError(f"variants, refs (n_el, {AP_NREF}) and dofs (n_el, {AP_NDOF}) must "
+                             "agree")
         if p.shape[0] != AP_NPARAM:
             raise ValueError(f"p needs {AP_NPARAM} values")
         self.var = <const ap_variant **> malloc(self.n_el * sizeof(ap_variant *))
@@ -289,11 +291,11 @@ cdef class Assembly:
                               const double *qd, const double *qdd, double t,
                               double *buf) noexcept nogil:
         """Gather element e's coordinates and call kernel k into buf."""
-        cdef double qe[8]
-        cdef double qde[8]
-        cdef double qdde[8]
+        cdef double qe[AP_NDOF]
+        cdef double qde[AP_NDOF]
+        cdef double qdde[AP_NDOF]
         cdef int i
-        for i in range(8):
+        for i in range(AP_NDOF):
             qe[i] = q[self.dofs[e, i]]
             qde[i] = qd[self.dofs[e, i]]
             qdde[i] = qdd[self.dofs[e, i]]
@@ -302,27 +304,27 @@ cdef class Assembly:
     cdef void _vector_add(self, const ap_kernel_info **ks, const double *q, const double *qd,
                           const double *qdd, double t, double *out) noexcept nogil:
         """out += the assembled vector kernels ks[e] (NULL: nothing) over the elements."""
-        cdef double buf[8]
+        cdef double buf[AP_NDOF]
         cdef int e, i
         for e in range(self.n_el):
             if ks[e] == NULL:
                 continue
             self._element(ks[e], e, q, qd, qdd, t, buf)
-            for i in range(8):
+            for i in range(AP_NDOF):
                 out[self.dofs[e, i]] += buf[i]
 
     cdef void _matrix_add(self, const ap_kernel_info **ks, const double *q, const double *qd,
                           const double *qdd, double t, double *out) noexcept nogil:
         """out (n x n) += the assembled matrix kernels ks[e]."""
-        cdef double buf[64]
+        cdef double buf[AP_NDOF * AP_NDOF]
         cdef int e, i, j
         for e in range(self.n_el):
             if ks[e] == NULL:
                 continue
             self._element(ks[e], e, q, qd, qdd, t, buf)
-            for i in range(8):
-                for j in range(8):
-                    out[self.dofs[e, i] * self.n + self.dofs[e, j]] += buf[8 * i + j]
+            for i in range(AP_NDOF):
+                for j in range(AP_NDOF):
+                    out[self.dofs[e, i] * self.n + self.dofs[e, j]] += buf[AP_NDOF * i + j]
 
     cdef void _band_add(self, const ap_kernel_info **ks, const double *q, const double *qd,
                         double coeff, const Py_ssize_t *pos, int kb, int nf,
@@ -330,7 +332,7 @@ cdef class Assembly:
         """J += coeff * the matrix kernels ks[e] on the free coordinates (pos[i] >= 0), in
         band storage J[(kb + i - j) * nf + j], or with ``rows`` in row band storage
         J[i * (2 kb + 1) + kb + j - i]."""
-        cdef double buf[64]
+        cdef double buf[AP_NDOF * AP_NDOF]
         cdef int e, a, b, ia, jb
         cdef long off = kb if rows else <long> kb * nf
         cdef long si = 2 * kb if rows else nf
@@ -339,14 +341,14 @@ cdef class Assembly:
             if ks[e] == NULL:
                 continue
             self._element(ks[e], e, q, qd, qd, 0.0, buf)
-            for a in range(8):
+            for a in range(AP_NDOF):
                 ia = pos[self.dofs[e, a]]
                 if ia < 0:
                     continue
-                for b in range(8):
+                for b in range(AP_NDOF):
                     jb = pos[self.dofs[e, b]]
                     if jb >= 0:
-                        J[off + ia * si + jb * sj] += coeff * buf[8 * a + b]
+                        J[off + ia * si + jb * sj] += coeff * buf[AP_NDOF * a + b]
 
     cdef inline const ap_kernel_info **_part(self, int j) noexcept nogil:
         return &self.parts[j * self.n_el]
@@ -360,7 +362,7 @@ cdef class Assembly:
     def vector(self, str kernel, double[::1] q, double[::1] qd=None, double[::1] qdd=None,
                double t=0.0):
         """An assembled vector kernel by name (e.g. residual, potential_force), (n,)."""
-        cdef const ap_kernel_info **ks = self._column(kernel, 8)
+        cdef const ap_kernel_info **ks = self._column(kernel, AP_NDOF)
         q, qd, qdd = self._states(q, qd, qdd)
         out = np.zeros(self.n)
         cdef double[::1] o = out, a = q, b = qd, c = qdd
@@ -370,7 +372,7 @@ cdef class Assembly:
     def matrix(self, str kernel, double[::1] q=None, double[::1] qd=None, double[::1] qdd=None,
                double t=0.0):
         """An assembled matrix kernel by name (e.g. mass, jac_q), (n, n)."""
-        cdef const ap_kernel_info **ks = self._column(kernel, 64)
+        cdef const ap_kernel_info **ks = self._column(kernel, AP_NDOF * AP_NDOF)
         q, qd, qdd = self._states(q, qd, qdd)
         out = np.zeros((self.n, self.n))
         cdef double[:, ::1] o = out
@@ -430,7 +432,7 @@ cdef class Assembly:
         for e in range(self.n_el):
             if ks[e] != NULL and ks[e].size != size:
                 raise ValueError(f"{kernel} has {ks[e].size} outputs, not {size}: use "
-                                 f"{'matrix' if ks[e].size == 64 else 'vector'}()")
+                                 f"{'matrix' if ks[e].size == AP_NDOF * AP_NDOF else 'vector'}()")
         return ks
 
     def _states(self, q, qd, qdd):
