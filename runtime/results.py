@@ -42,13 +42,27 @@ class AnalysisResult:
     """What every analysis returns: ``summary`` (JSON-ready), ``arrays`` (all of them, as in
     the .npz), ``files`` written (empty without an output folder) and the ``dofmap``;
     ``error`` is the summary's error entry (docs/scenes.md, "Errors in summary.json"; None
-    for an analysis without one)."""
+    for an analysis without one).
+
+    A typed result names its read-only attributes in its class statement: ``arrays=`` the
+    keys of ``arrays`` it gives as attributes, ``summary=`` those of ``summary`` (a name, or
+    (attribute, key) where they differ).
+    """
 
     name: str
     summary: Mapping
     arrays: Mapping[str, np.ndarray]
     dofmap: DofMap
     files: tuple[Path, ...] = ()
+
+    def __init_subclass__(cls, arrays: Sequence[str] = (),
+                          summary: Sequence[str | tuple[str, str]] = (), **kwargs) -> None:
+        super().__init_subclass__(**kwargs)
+        for key in arrays:
+            setattr(cls, key, _array(key))
+        for entry in summary:
+            attribute, key = (entry, entry) if isinstance(entry, str) else entry
+            setattr(cls, attribute, _summary(key))
 
     @property
     def error(self) -> Mapping | None:
@@ -65,50 +79,33 @@ class AnalysisResult:
 
 
 @dataclass(frozen=True, eq=False)
-class StaticResult(AnalysisResult):
+class StaticResult(AnalysisResult, arrays=("u", "q", "tip_displacement")):
     """Equilibria: ``u`` as given, ``q`` (n_u, n_coords), ``tip_displacement`` (n_u, 2)."""
 
-    u = _array("u")
-    q = _array("q")
-    tip_displacement = _array("tip_displacement")
 
 @dataclass(frozen=True, eq=False)
-class ModesResult(AnalysisResult):
+class ModesResult(AnalysisResult, arrays=("w", "modes", "q")):
     """Complex frequencies ``w`` (Re w the frequency), ``modes`` (n_coords, k) about the
     equilibrium ``q`` at ``u``."""
 
     u = property(lambda self: float(self.arrays["u"]))
-    w = _array("w")
-    modes = _array("modes")
-    q = _array("q")
+
 
 @dataclass(frozen=True, eq=False)
-class StabilityResult(AnalysisResult):
+class StabilityResult(AnalysisResult, arrays=("u", "w", "q"),
+                      summary=("u_cr", "mode", ("kind", "type"), "omega_cr")):
     """``u_cr`` (None if stable), ``mode``, ``kind``, ``omega_cr``; the scan ``u``, tracked
     branches ``w`` (n_u, count) and equilibria ``q`` (n_u, n_coords)."""
 
-    u_cr = _summary("u_cr")
-    mode = _summary("mode")
-    kind = _summary("type")
-    omega_cr = _summary("omega_cr")
-    u = _array("u")
-    w = _array("w")
-    q = _array("q")
 
 @dataclass(frozen=True, eq=False)
-class ResponseResult(AnalysisResult):
+class ResponseResult(AnalysisResult, arrays=("t", "tip_displacement", "poincare", "q_static",
+                                             "y_final"), summary=("classification",)):
     """Time history: ``t``, ``tip_displacement`` (n, 2) from the reference tip, ``poincare``
     (k, 2: X and its rate once per forcing period), ``q_static`` (full) and the final state
     ``y_final`` = [q, qd] on the free coordinates (``q_final``: its q in full coordinates);
     the summary's ``classification`` (classify.classify_response); ``error`` as for every
     analysis."""
-
-    t = _array("t")
-    tip_displacement = _array("tip_displacement")
-    poincare = _array("poincare")
-    q_static = _array("q_static")
-    y_final = _array("y_final")
-    classification = _summary("classification")
 
     @property
     def q_final(self) -> np.ndarray:
@@ -117,11 +114,8 @@ class ResponseResult(AnalysisResult):
 
 
 @dataclass(frozen=True, eq=False)
-class BifurcationResult(AnalysisResult):
+class BifurcationResult(AnalysisResult, arrays=("values",), summary=("parameter",)):
     """Sweep: ``parameter``, ``values`` and ``samples`` (one array per value)."""
-
-    parameter = _summary("parameter")
-    values = _array("values")
 
     @property
     def samples(self) -> list[np.ndarray]:
@@ -131,18 +125,12 @@ class BifurcationResult(AnalysisResult):
 
 
 @dataclass(frozen=True, eq=False)
-class ContinuationResult(AnalysisResult):
+class ContinuationResult(AnalysisResult,
+                         arrays=("u", "period", "amplitude", "stable", "multipliers"),
+                         summary=("u_cr", "bifurcations")):
     """Limit-cycle branch from the Hopf point: ``u``, ``period``, ``amplitude`` (tip-X half
     peak-to-peak), ``stable`` per point, ``multipliers`` (points, 2 nf), ``u_cr``,
     ``bifurcations``."""
-
-    u = _array("u")
-    period = _array("period")
-    amplitude = _array("amplitude")
-    stable = _array("stable")
-    multipliers = _array("multipliers")
-    u_cr = _summary("u_cr")
-    bifurcations = _summary("bifurcations")
 
 
 RESULT_TYPES: dict[str, type[AnalysisResult]] = {
