@@ -2,8 +2,11 @@
 """Publication pictures for fluid-conveying pipes (shapes, Argand, bifurcation, responses).
 
 Time responses are drawn by plots_response (re-exported here); shared helpers in plot_common.
-Every picture function writes one PNG at ``path`` with resolution ``dpi`` (dots per inch)
-and returns the path written.
+Every picture function (here, in plots_response and in plots_dynamics) takes ``path``, the PNG
+file it writes (atomically: a temporary name in the same folder, then renamed), and the
+keyword ``dpi``, the PNG's resolution in dots per inch (150 by default), and returns the path
+written. These two are described here once, not in each function's Args, which describe the
+others (tests/unit/test_plots.py checks that they do).
 """
 
 from __future__ import annotations
@@ -61,8 +64,6 @@ def configurations(
     """Plot equilibrium configurations of the pipe axis (paper Figs. 4, 5a).
 
     Args:
-        path: The PNG file written (atomically: a temporary name, then renamed).
-        dpi: Resolution of the PNG.
         shapes: Polylines (n_points, 2) of the axis (X, Y).
         labels: Optional legend label per shape.
         reference: Optional undeformed axis (n_points, 2), drawn in red.
@@ -126,8 +127,6 @@ def mode_shapes(
     """One panel per mode shape (paper Fig. 2).
 
     Args:
-        path: The PNG file written (atomically: a temporary name, then renamed).
-        dpi: Resolution of the PNG.
         reference: Equilibrium axis (n, 2), drawn grey dashed.
         modes: Displacement fields (n, 2) of the modes (complex allowed), normalised here to
             max point displacement 1.
@@ -169,8 +168,6 @@ def oscillating_shapes(
     """Snapshots of an oscillation about the static shape (paper Fig. 9).
 
     Args:
-        path: The PNG file written (atomically: a temporary name, then renamed).
-        dpi: Resolution of the PNG.
         reference: Undeformed axis (n, 2), red.
         static: Static equilibrium axis (n, 2), black.
         snapshots: Axis polylines (n, 2) over time, blue thin lines.
@@ -233,8 +230,6 @@ def argand(
     """Argand (complex frequency) diagram Im(w) versus Re(w) (paper Fig. 5b).
 
     Args:
-        path: The PNG file written (atomically: a temporary name, then renamed).
-        dpi: Resolution of the PNG.
         u: Flow velocities (n_u,).
         w: Complex dimensionless frequencies (n_u, n_modes); NaN entries leave gaps.
         n_modes: Number of modes (columns) plotted.
@@ -331,8 +326,6 @@ def bifurcation(
     tip displacement versus u, beta or the excitation amplitude).
 
     Args:
-        path: The PNG file written (atomically: a temporary name, then renamed).
-        dpi: Resolution of the PNG.
         values: Parameter values (n,).
         samples: One 1-D array of samples per value (ragged; empty allowed; non-finite
             samples are skipped).

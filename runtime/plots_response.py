@@ -1,5 +1,9 @@
 # SPDX-License-Identifier: MIT
-"""Time-response pictures: history, spectrum and Poincare section."""
+"""Time-response pictures: history, spectrum and Poincare section.
+
+``response`` takes ``path`` and ``dpi`` as every picture function does (ancfpipe.plots: the
+PNG written atomically and its resolution).
+"""
 
 from __future__ import annotations
 
@@ -81,8 +85,6 @@ def response(
     power spectrum versus omega with the dominant peak marked; Poincare map.
 
     Args:
-        path: The PNG file written (atomically: a temporary name, then renamed).
-        dpi: Resolution of the PNG.
         t: Uniform dimensionless time tau (n,).
         x: Signal (n,), e.g. the tip displacement.
         y: Optional second signal (n,) added to the time history.

@@ -1,6 +1,8 @@
 # SPDX-License-Identifier: MIT
 """Tests of ancfpipe.plots: every picture is a real, non-blank PNG, written atomically."""
 
+import inspect
+import re
 from pathlib import Path
 
 import matplotlib.image as mpimg
@@ -163,3 +165,21 @@ def test_failed_write_leaves_no_file(tmp_path, monkeypatch):
     with pytest.raises(OSError, match="disk full"):
         plots.bifurcation(tmp_path / "y.png", np.array([1.0]), [np.array([2.0])])
     assert list(tmp_path.iterdir()) == []
+
+
+def test_picture_functions_describe_every_argument_but_path_and_dpi():
+    """The module docstring of plots describes path and dpi once; each picture function's
+    docstring describes each of its other arguments (an Args entry or a ``name``): ruff's D417
+    for the two modules whose Args leave path and dpi out."""
+    pictures = [getattr(plots, name) for name in plots.__all__]
+    pictures = [f for f in pictures if {"path", "dpi"} <= set(inspect.signature(f).parameters)]
+    assert {f.__name__ for f in pictures} == {"configurations", "mode_shapes", "argand",
+                                              "oscillating_shapes", "frequencies_vs_u",
+                                              "bifurcation", "response"}
+    assert "``path``" in plots.__doc__ and "``dpi``" in plots.__doc__
+    for f in pictures:
+        doc = inspect.getdoc(f)
+        missing = [name for name in inspect.signature(f).parameters
+                   if name not in ("path", "dpi")
+                   and not re.search(rf"^\s*{name}( \(.*\))?:|``{name}``", doc, re.M)]
+        assert not missing, f"{f.__name__}'s docstring does not describe {missing}"
