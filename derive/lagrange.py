@@ -20,7 +20,7 @@ point's integrand is derived once and looped over in C (docs/model.md,
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 
 import sympy as sp
@@ -94,6 +94,7 @@ class Variant:
 
     @property
     def name(self) -> str:
+        """E.g. curved_flow_none: the C prefix of the variant's kernels."""
         return "_".join(
             ("curved" if self.curved else "straight",
              "flow" if self.flow else "noflow",
@@ -102,6 +103,7 @@ class Variant:
 
     @property
     def reference(self) -> energies.Reference:
+        """The reference geometry: curved or straight (g0 = 1, kappa0 = 0)."""
         return energies.CURVED if self.curved else energies.STRAIGHT
 
     def specialise(self, expr):
@@ -133,7 +135,6 @@ class Terms:
     outflow_momentum_start: sp.Matrix  # the same at x = 0 (a = -1)
     outflow_energy: sp.Matrix  # (dv_F/dq_dot - dv_P/dq_dot): zero, so the 4th term vanishes
     base_velocity_residue: sp.Matrix  # int of all w_b_dot terms over the element: zero
-    extras: dict = field(default_factory=dict)
 
 
 def derive_terms(variant: Variant = GENERAL) -> Terms:
@@ -270,6 +271,7 @@ class KernelExpr:
 
     @property
     def size(self) -> int:
+        """Number of outputs: 8 (a vector) or 64 (a matrix, row-major)."""
         return self.interior.rows * self.interior.cols
 
     def _parts(self) -> tuple[list[sp.Expr], set[sp.Symbol]]:
