@@ -263,9 +263,8 @@ max_points = 3
 def test_every_analysis_leaves_the_scene_model_as_it_was(tmp_path):
     """One model, as folder.run_scene hands it to each analysis in turn (preflight first):
     each analysis goes to its own u, and the model is the scene's after every one."""
-    from ancfpipe import analyses
     import tomllib
-
+    from ancfpipe import analyses
     from ancfpipe.folder import run_scene
     from ancfpipe.scene import parse_scene
 
