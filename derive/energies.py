@@ -99,10 +99,17 @@ def elastic_density(p: Point) -> sp.Expr:
     return Pi0 * p.eps**2 / 2 + (p.kappa - p.kappa0) ** 2 / 2
 
 
+def gravity_density(p: Point) -> sp.Expr:
+    """Weight of pipe and fluid: -gamma g.r per unit reference length, g the unit direction
+    of gravity (the mass per length M + m is the unit of mass, eq. 4)."""
+    return -P["gamma"] * (P["gx"] * p.r[0] + P["gy"] * p.r[1])
+
+
 # Every conservative term: the potential force is d/dq of their sum (integrated over ds0).
 POTENTIALS: tuple[Energy, ...] = (
     Energy("elastic", "(A.8)", "strain energy: axial Pi0 eps^2/2 and bending (kappa - kappa0)^2/2",
            elastic_density),
+    Energy("gravity", "(docs/model.md)", "weight of pipe and fluid: -gamma g.r", gravity_density),
 )
 # Rayleigh dissipation densities: the force is d/dq_dot of their sum (none in the paper's model).
 DISSIPATIONS: tuple[Energy, ...] = ()

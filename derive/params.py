@@ -42,6 +42,10 @@ PARAMS: tuple[Param, ...] = (
     Param("omega", r"\omega", "1", "excitation frequency, omega = Omega ((M+m) L^4/EI)^(1/2)", "(4)"),
     Param("ex", "e_x", "1", "X component of the unit excitation direction e", "(A.1)", 1.0),
     Param("ey", "e_y", "1", "Y component of the unit excitation direction e", "(A.1)"),
+    Param("gamma", r"\gamma", "1", "gravity, gamma = (M+m) g L^3/EI", "docs/model.md"),
+    Param("gx", "g_x", "1", "X component of the unit direction of gravity", "docs/model.md"),
+    Param("gy", "g_y", "1", "Y component of the unit direction of gravity", "docs/model.md",
+          -1.0),
 )
 
 OTHER_SYMBOLS: tuple[tuple[str, str, str], ...] = (

@@ -109,6 +109,17 @@ def _check_unit_length(pipe: Pipe, source: str | None) -> None:
         )
 
 
+def _check_unit_direction(t: _Table, given: dict[str, float]) -> None:
+    """The direction of gravity (gx, gy), where given, is a unit vector."""
+    if "gx" not in TERM_PARAMETERS or not ({"gx", "gy"} & set(given)):
+        return
+    gx, gy = (given.get(k, TERM_PARAMETERS[k][0]) for k in ("gx", "gy"))
+    if abs(math.hypot(gx, gy) - 1.0) > 1e-9:
+        raise t.error("gx" if "gx" in given else "gy",
+                      f"(gx, gy) = ({gx:g}, {gy:g}) is not a unit vector",
+                      "give the unit direction of gravity, e.g. gx = 0.0, gy = -1.0 (along -Y)")
+
+
 def _parameters(top: _Table) -> Parameters | Physical:
     has_dimless, has_phys = top.has("parameters"), top.has("physical")
     if has_dimless == has_phys:
@@ -121,16 +132,19 @@ def _parameters(top: _Table) -> Parameters | Physical:
         t = top.table("parameters", ("beta", "Pi0", "u", *sorted(TERM_PARAMETERS)))
         extra = tuple((name, t.number(name)) for name in sorted(TERM_PARAMETERS)
                       if t.has(name))
+        _check_unit_direction(t, dict(extra))
         values = {k: t.number(k) for k in ("beta", "Pi0")}
         try:  # the ranges: Parameters' own checks, as in the library
             return Parameters(u=t.number("u", 0.0), **values, extra=extra)
         except InputError as err:
             raise t.wrap(err) from None
-    t = top.table("physical", ("E", "rho_pipe", "rho_fluid", "d_outer", "d_inner", "U"))
+    t = top.table("physical", ("E", "rho_pipe", "rho_fluid", "d_outer", "d_inner", "U", "g",
+                               "g_direction"))
     values = [t.number(k) for k in ("E", "rho_pipe", "rho_fluid", "d_outer", "d_inner")]
-    U = t.number("U", 0.0)  # read before the try: its error is already under physical.
+    # read before the try: their errors are already under physical.
+    U, g, g_dir = t.number("U", 0.0), t.number("g", 0.0), t.number("g_direction", -90.0)
     try:
-        return Physical(*values, U=U)
+        return Physical(*values, U=U, g=g, g_direction=g_dir)
     except InputError as err:
         raise t.wrap(err) from None
 

@@ -302,6 +302,9 @@ class Scene:
         direction; none: d0 = 0)."""
         d = self.conversion()
         p = self.parameters if d is None else Parameters(u=d.u, beta=d.beta, Pi0=d.Pi0)
+        if d is not None and d.gamma != 0.0:  # the weight: a term of derive/energies.py
+            gx, gy = unit_vector(self.parameters.g_direction)
+            p = p.replace(gamma=d.gamma, gx=gx, gy=gy)
         exc = self.excitation
         if exc is None:
             return p

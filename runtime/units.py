@@ -27,6 +27,8 @@ class Physical:
         d_outer: Outer diameter (m), > 0.
         d_inner: Inner diameter (m), 0 < d_inner < d_outer.
         U: Mean flow velocity (m/s), any real.
+        g: Gravitational acceleration (m/s^2), >= 0 (0: no gravity).
+        g_direction: Direction of gravity, degrees from +X (-90: along -Y, the default).
     """
 
     E: float
@@ -35,14 +37,21 @@ class Physical:
     d_outer: float
     d_inner: float
     U: float = 0.0
+    g: float = 0.0
+    g_direction: float = -90.0
 
     def __post_init__(self) -> None:
-        for name in ("E", "rho_pipe", "rho_fluid", "d_outer", "d_inner", "U"):
+        for name in ("E", "rho_pipe", "rho_fluid", "d_outer", "d_inner", "U", "g",
+                     "g_direction"):
             object.__setattr__(self, name, _real(getattr(self, name), name))
         for name, unit in (("E", "Pa"), ("rho_pipe", "kg/m^3"), ("d_outer", "m"), ("d_inner", "m")):
             if getattr(self, name) <= 0:
                 raise InputError(name, f"must be > 0, got {getattr(self, name)!r}",
                                  f"give a positive value in {unit}")
+        if self.g < 0:
+            raise InputError("g", f"must be >= 0, got {self.g!r}",
+                             "give the gravitational acceleration in m/s^2 (9.81), its "
+                             "direction in g_direction")
         if self.rho_fluid < 0:
             raise InputError("rho_fluid", f"must be >= 0, got {self.rho_fluid!r}",
                              "give the fluid density in kg/m^3 (0 for an empty pipe)")
@@ -89,6 +98,7 @@ class Dimensionless:
         M: Fluid mass per unit length (kg/m).
         time_scale: T0 = sqrt((M + m) L^4 / EI) (s); physical time t = T0 tau.
         length: Length scale L (m), the total pipe length.
+        gamma: Gravity, (M + m) g L^3 / EI (Paidoussis' notation).
     """
 
     beta: float
@@ -99,6 +109,7 @@ class Dimensionless:
     M: float
     time_scale: float
     length: float
+    gamma: float = 0.0
 
 
 def _length(length: object) -> float:
@@ -149,6 +160,7 @@ def to_dimensionless(phys: Physical, length: float) -> Dimensionless:
         M=phys.M,
         time_scale=time_scale(phys, L),
         length=L,
+        gamma=(phys.M + phys.m) * phys.g * L**3 / phys.EI,
     )
 
 
