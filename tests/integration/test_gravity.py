@@ -163,9 +163,8 @@ def test_scene_keys_dimensionless_and_physical(tmp_path):
     [physical] g (m/s^2) with g_direction (degrees) in a physical one, converted to gamma =
     (M + m) g L^3 / EI: a static analysis of the horizontal heavy cantilever gives gamma / 8;
     a direction that is not a unit vector is refused, naming the key."""
-    import tomllib
-
     import ancfpipe
+    import tomllib
     from ancfpipe.errors import InputError
     from ancfpipe.scene import parse_scene
     from ancfpipe.units import Physical, to_dimensionless
