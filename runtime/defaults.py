@@ -53,6 +53,13 @@ HHT_ALPHA = -0.05
 STEPS_PER_PERIOD = 40
 MIN_STEPS_PER_PERIOD = 8
 MAX_STEPS_PER_PERIOD = 100_000
+#: Smallest numerics.tolerance accepted. Below it the estimate stops following the
+#: tolerance: the local tolerance (0.2 tolerance x tip range) and Newton's (1e-2 of it) near
+#: the round-off of a state of size 1 accumulated over the millions of steps such a run
+#: takes. Measured on the u = 8 L-pipe (12 elements, window 5..10): 1e-7 met (estimate
+#: 4.8e-9, 6 s), 1e-8 reached 1.1e-8 (13 s), 1e-10 5.1e-10 (37 s), 1e-12 1.9e-9 (36 s);
+#: RK4 at its default step is at about 1e-9 on the tip-X range for less.
+MIN_TOLERANCE = 1e-8
 #: Make the expensive error estimates (second mesh, half step) by default: no (they double
 #: the cost or more); numerics.error_estimate / ancfpipe run --error-estimate switch them on.
 ERROR_ESTIMATE = False
@@ -240,9 +247,11 @@ OPTIONS: tuple[Option, ...] = (
     Option("numerics", "rho_inf", "number", RHO_INF,
            "generalized-alpha spectral radius at infinity", ge=0.0, le=1.0),
     Option("numerics", "tolerance", "number", None,
-           "relative error wanted for the response (adaptive steps)", gt=0.0, lt=1.0,
-           default_doc="none (fixed step)",
-           fix="give a relative error such as 1e-3, or leave it out"),
+           "relative error wanted for the response (adaptive steps)", ge=MIN_TOLERANCE,
+           lt=1.0, default_doc="none (fixed step)",
+           fix=f"give a relative error in [{MIN_TOLERANCE:g}, 1) such as 1e-3 (below "
+               f"{MIN_TOLERANCE:g} round-off keeps the estimate above the tolerance: use RK4 "
+               "at its default step, about 1e-9), or leave it out"),
     Option("numerics", "error_estimate", "bool", ERROR_ESTIMATE,
            "also make the expensive error estimates"),
     # [analysis.static]

@@ -139,9 +139,10 @@ def validate(options: Options) -> None:
     if tolerance is not None and method == "rk4":
         raise InputError("numerics.tolerance", "RK4 is fixed-step (the paper's scheme)",
                          'use numerics.integrator = "genalpha" with a tolerance, or give dt')
-    if tolerance is not None and not 0.0 < tolerance < 1.0:
-        raise InputError("numerics.tolerance", f"{tolerance!r} is not in (0, 1)",
-                         "give a relative error such as 1e-3")
+    if tolerance is not None and not D.MIN_TOLERANCE <= tolerance < 1.0:
+        raise InputError("numerics.tolerance",
+                         f"{tolerance!r} is not in [{D.MIN_TOLERANCE:g}, 1)",
+                         D.option("numerics", "tolerance").fix)
     if tolerance is not None and options.watch is not None:
         raise InputError("watch", "a tolerance is met on the tip's quantities",
                          "record the tip (watch = None) with a tolerance")
@@ -243,6 +244,7 @@ def run(model: Model, y0: np.ndarray, t0: float, t_end: float, options: Options)
     Q = r.quantities
     ratio = atol_a / atol
     err = _relative_errors(Q, Qa, ratio ** (2.0 / 3.0) - 1.0)
+    history, cuts = [err["max"]], 1.0
     for _ in range(2):
         if not options.estimate or err["max"] <= tolerance:
             break
@@ -253,10 +255,44 @@ def run(model: Model, y0: np.ndarray, t0: float, t_end: float, options: Options)
         r = go(dt, atol)
         Q = r.quantities
         err = _relative_errors(Q, Qa, cut ** (2.0 / 3.0) - 1.0)
+        history.append(err["max"])
+        cuts *= cut
     err["how"] = ("Richardson from two runs at local tolerances atol and atol * r: "
                   "|Q(atol) - Q(r atol)| / (r^(2/3) - 1)")
-    if options.estimate and err["max"] > tolerance:
-        err["how"] += (f"; the tolerance {tolerance:g} is NOT met after "
-                       f"{work['runs']} runs (a chaotic motion's runs part, so no "
-                       "step meets a pointwise tolerance there)")
+    if options.estimate:
+        err["tolerance_met"] = bool(err["max"] <= tolerance)
+        if not err["tolerance_met"]:
+            err["how"] += "; " + not_met(tolerance, history, cuts, work["runs"])
     return replace(r, error=err, work=work)
+
+
+def not_met(tolerance: float, history: list[float], cuts: float, runs: int) -> str:
+    """What is true of a tolerance the runs did not meet: the estimate reached, and whether
+    it fell as the local tolerance was cut (``history``: the estimate after each pair of
+    runs; ``cuts``: the product of the cuts), which tells runs that converge too slowly from
+    runs that do not converge. Nothing here knows the motion's class: a chaotic motion's
+    explanation is the analysis's (analyses.response_error)."""
+    reached = history[-1]
+    text = (f"the tolerance {tolerance:g} is NOT met: the estimate reached {reached:.2g} "
+            f"after {runs} runs")
+    if len(history) < 2:
+        return text + " (no retry was made)"
+    steps = " -> ".join(f"{v:.2g}" for v in history)
+    predicted, fell = cuts ** (2.0 / 3.0), history[0] / reached if reached > 0 else math.inf
+    said = (f" ({steps} as the local tolerance was cut {cuts:.3g} times, where the method's "
+            f"order predicts a fall of {predicted:.3g} times")
+    if fell >= 0.5 * predicted:
+        return text + said + (": the runs converge as the order says, and the retries stop "
+                              f"after two, each cutting at most {MAX_CUT:g} times); a "
+                              f"tolerance tighter by the factor missed, about "
+                              f"{tolerance * tolerance / reached:.1g}, meets it")
+    if fell >= 2.0:
+        return text + said + (": the runs converge, more slowly than the order says (not yet "
+                              "in their asymptotic range), and the retries stop after two, "
+                              f"each cutting at most {MAX_CUT:g} times); the numbers carry "
+                              "this estimate, not the tolerance: a fixed step checked by "
+                              "numerics.error_estimate (rk4, or hht with dt) gives an error "
+                              "to rely on")
+    return text + said + (": the runs do not converge on this window, their records "
+                          "differing as much at every tolerance, so no step meets a "
+                          "pointwise tolerance here)")

@@ -48,6 +48,10 @@ def response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.nd
             "tip_min", "tip_max", "tip_x_range", "frequency", "max")})
     if r.error:
         how.append(f"integrator ({r.method}): {r.error.get('how', '')}")
+        if chaotic and r.error.get("tolerance_met") is False:
+            how.append("the motion is chaotic (classification): its runs part after the "
+                       "predictability horizon, so no step meets a pointwise tolerance on "
+                       "it; report its statistics (bifurcation samples, spectra) instead")
         fields.update({k: v for k, v in r.error.items() if k != "how"})
         own = "not estimated: the integrator's own estimate (a second run) is the one given"
         fields["dt_half"] = own

@@ -1,8 +1,9 @@
 # SPDX-License-Identifier: MIT
 """Error entries that never overstate (issue 16): a tolerance sweep reports every value's own
-estimate, not a fixed sentence (G04); a genalpha response says why its tip extremes carry no
-number and labels a chaotic motion's numbers as spreads (G06); a record too short to classify
-says so, without a NumPy warning (G25)."""
+estimate, not a fixed sentence (G04); a tolerance not met is told what is true of the case
+(G05); a genalpha response says why its tip extremes carry no number and labels a chaotic
+motion's numbers as spreads (G06); a record too short to classify says so, without a NumPy
+warning (G25)."""
 
 from __future__ import annotations
 
@@ -13,10 +14,12 @@ import warnings
 import numpy as np
 import pytest
 import tomllib
-from ancfpipe import cli, scenes
+from ancfpipe import cli, dynamics, scenes
+from ancfpipe.errors import InputError
 from ancfpipe.results import run
 from ancfpipe.scene import parse_scene
-from cases import forced_l_pipe
+from ancfpipe.stepping import Options
+from cases import COARSE_L_GEOMETRY, forced_l_pipe
 
 SWEEP = forced_l_pipe(1, 0.05, 45.0) + """[numerics]
 integrator = "genalpha"
@@ -76,6 +79,9 @@ def test_a_genalpha_response_says_why_and_labels_chaos():
     assert err["tip_min"].startswith("not estimated") and err["tip_max"].startswith(
         "not estimated")
     assert isinstance(err["strobe"], str) and err["strobe"].startswith("meaningless")
+    # G05: not met, and the chaos explanation is given because the class is chaotic
+    assert err["tolerance_met"] is False
+    assert "NOT met" in err["how"] and "the motion is chaotic (classification)" in err["how"]
     assert "spread of two runs" in err["note"]
     assert err["max"] == max(err["tip_x_range"], err["frequency"])
 
@@ -116,3 +122,61 @@ def test_spectral_lines_of_a_tiny_record_are_none(n):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert spectral_lines(np.arange(float(n)), 0.1) == []
+
+
+TRANSIENT = COARSE_L_GEOMETRY + """[parameters]
+beta = 0.5
+Pi0 = 1e4
+u = 8.0
+[numerics]
+integrator = "genalpha"
+tolerance = TOL
+[analysis.response]
+t_end = 10.0
+record_from = 5.0
+perturb_tip = [0.0, 0.001]
+"""
+
+
+def test_a_periodic_transient_not_meeting_its_tolerance_is_told_so():
+    """G05: the coarse L-pipe's growing flutter at u = 8 (window 5..10, periodic: its two
+    runs converge) at tolerance 1e-3. The estimate falls 0.012 -> 0.009 -> 0.0046 over the
+    retries but stays above the tolerance: the message gives the reached estimate and says
+    the runs converge; nothing blames chaos (the class is not chaotic)."""
+    res = run(parse_scene(tomllib.loads(TRANSIENT.replace("TOL", "1e-3")), "u8.toml")).response
+    err = res.error
+    assert res.classification["class"] != "chaotic"
+    assert err["tolerance_met"] is False
+    assert 3e-3 < err["max"] < 6e-3, err["max"]  # 4.6e-3 measured
+    assert f"the estimate reached {err['max']:.2g} after 4 runs" in err["how"], err["how"]
+    assert "0.012 -> 0.009 -> 0.0046" in err["how"] and "the runs converge" in err["how"]
+    assert "chaotic" not in err["how"]
+
+
+def test_a_met_tolerance_says_so():
+    """The same transient at tolerance 1e-2: met (estimate 2.2e-3 measured), no message."""
+    res = run(parse_scene(tomllib.loads(TRANSIENT.replace("TOL", "1e-2")), "u8.toml")).response
+    assert res.error["tolerance_met"] is True and res.error["max"] <= 1e-2
+    assert "NOT met" not in res.error["how"]
+
+
+@pytest.mark.parametrize("tolerance", [1e-12, 5e-9])
+def test_a_tolerance_below_round_off_is_refused_before_any_work(tmp_path, capsys, tolerance):
+    """G05: tolerance = 1e-12 ran 36 s to reach 1.9e-9. Below 1e-8 it is refused at once by
+    the scene parser (exit 2, one line naming numerics.tolerance and what to do), and by
+    dynamics.simulate through the library."""
+    scene = tmp_path / "tight.toml"
+    scene.write_text(TRANSIENT.replace("TOL", repr(tolerance)), encoding="utf-8")
+    code = cli.main(["run", os.fspath(scene), "--no-plots", "-q", "-o",
+                     os.fspath(tmp_path / "out")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, err
+    assert "numerics.tolerance" in err[0] and "[1e-08, 1)" in err[0], err[0]
+    assert "round-off" in err[0] and "RK4" in err[0], err[0]
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+    scene_ = parse_scene(tomllib.loads(TRANSIENT.replace("TOL", "1e-3")), "u8.toml")
+    model = scene_.model()
+    y0 = np.zeros(2 * model.n_free)
+    with pytest.raises(InputError, match="numerics.tolerance") as info:
+        dynamics.simulate(model, y0, 1.0, Options(method="genalpha", tolerance=tolerance))
+    assert "[1e-08, 1)" in str(info.value)

@@ -334,6 +334,8 @@ PENDING = {
 UNRELATED = {
     ("shooting", "shoot", "periods"): "the orbit's forcing periods (period-n), not a sampling",
     ("lyapunov", "lyapunov", "transient"): "time run before the exponent's vectors start",
+    ("continuation", "limit_cycle_branch", "tol"): "the shooting's Newton tolerance, not "
+                                                   "numerics.tolerance's floor",
 }
 SOLVERS = ("statics", "eigen", "continuation", "map_continuation", "accuracy", "shooting",
            "lyapunov", "integrators", "dynamics", "stepping", "steady", "classify", "sweeps", "timestep",
