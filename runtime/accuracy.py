@@ -497,6 +497,29 @@ RK4_DOUBLING_LIMIT = 0.5
 HHT_ORDER_RANGE = (1.0, 2.0)
 
 
+#: Largest phase drift (rad) that the coarsest run of coarse_step_estimate (2 dt for RK4,
+#: 4 dt for HHT) may accumulate by the record's end at the dominant frequency (linearised:
+#: ``coarse_phase``) for its step doubling to hold: beyond it the runs at 2 dt and 4 dt are
+#: outside the asymptotic range of a pointwise or transient quantity (their values move as
+#: sin(phase), not as the step's power), and the estimate fell 10 times short at the coarsest
+#: allowed steps (HHT, 8 steps per period, the 6-element u = 8 transient: 4 dt drifts 2.3
+#: rad by t = 10; issue 16, G08). The caller then halves the step instead
+#: (response_estimate), which held there (estimate / true 0.55-1.3 from 8 to 40 steps per
+#: period).
+PHASE_LIMIT = 0.25
+#: The coarser runs of coarse_step_estimate, by integrator.
+COARSE_FACTORS = {"rk4": (2,), "hht": (2, 4)}
+
+
+def coarse_phase(integrator: str, omega: float, h: float, t: float,
+                 hht_alpha: float = D.HHT_ALPHA) -> float:
+    """The phase drift (rad) at time ``t`` of coarse_step_estimate's coarsest run (step
+    COARSE_FACTORS[integrator][-1] h) at the angular frequency ``omega``: its linearised
+    relative frequency error (linearised_error) times omega t."""
+    f = COARSE_FACTORS[integrator][-1]
+    return linearised_error(integrator, omega, f * h, hht_alpha)[0] * omega * t
+
+
 def coarse_step_estimate(model: Model, y0: np.ndarray, t_end: float, step, t: np.ndarray,
                          tip: np.ndarray, rate: np.ndarray, first: int, every: int,
                          integrator: str, hht_alpha: float = D.HHT_ALPHA,
@@ -514,7 +537,7 @@ def coarse_step_estimate(model: Model, y0: np.ndarray, t_end: float, step, t: np
     """
     t0 = time.perf_counter()
     h = step.dt
-    factors = (2, 4) if integrator == "hht" else (2,)
+    factors = COARSE_FACTORS[integrator]
     start, spacing = common_grid(first, every, factors[-1])
     k0 = (start - first) // every
     sel = slice(k0, None, spacing // every)

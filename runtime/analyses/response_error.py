@@ -26,7 +26,11 @@ def response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.nd
     genalpha / newmark / a tolerance: the integrator's own estimate (a second run). Fixed-step
     rk4 and hht, always: step doubling (accuracy.coarse_step_estimate: a run at 2 dt, for
     HHT also 4 dt and the observed order) where 2 dt is within RK4_DOUBLING_LIMIT of the RK4
-    stability limit and the runs succeed, else the linearised integrator's
+    stability limit and the runs succeed; on an unforced unresolved window (a transient: no
+    recurrence) where the coarsest of those runs would drift more than accuracy.PHASE_LIMIT
+    in phase by the record's end (coarse_phase: HHT at the coarsest allowed steps), step
+    halving instead (a run at dt / 2, as dt_half); else the
+    linearised integrator's
     frequency error and numerical damping at dominant_omega (accuracy.linearised_error).
     ``dt_half``: a second run at dt / 2 and Richardson (accuracy.response_estimate) with
     numerics.error_estimate. Chaotic motion (the classification): pointwise errors
@@ -62,10 +66,29 @@ def response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.nd
                          "range, the frequency and the strobe samples (relative errors) only")
         horizon = f"{own}; where its runs part is not recorded"
         return error_entry(how, t0, **_pointwise(fields, chaotic, horizon))
-    cheap = None
+    cheap = halved = None
+    omega = summary["dominant_omega"]
+    # the phase of a free oscillation drifts, a forced one's is held by the forcing, and a
+    # recurring (or static) window's extremes do not move with it: only an unforced
+    # unresolved window (a transient) is checked
+    drifts = period is None and summary["classification"].get("class") == "unresolved"
+    phase = (accuracy.coarse_phase(r.method, omega, h, float(r.t[-1]), num.hht_alpha)
+             if drifts and isinstance(omega, float) and omega > 0 else 0.0)
     if r.method == "rk4" and 2.0 * h > accuracy.RK4_DOUBLING_LIMIT * step.dt_max:
         why = (f"2 dt = {2 * h:.4g} is above {accuracy.RK4_DOUBLING_LIMIT:g} of the RK4 "
                f"stability limit {step.dt_max:.4g}")
+    elif phase > accuracy.PHASE_LIMIT:  # the coarser runs are outside the asymptotic range
+        f = accuracy.COARSE_FACTORS[r.method][-1]
+        if progress is not None:
+            progress("response: error estimate, a second run at dt / 2 (the step is coarse)")
+        halved = accuracy.response_estimate(model, y0, a.t_end, first * h, dt=h,
+                                            integrator=r.method, hht_alpha=num.hht_alpha,
+                                            period=period)
+        cheap = halved
+        coarse = (f"step halving in place of step doubling: the run at {f} dt = {f * h:.4g} "
+                  f"would drift {phase:.2g} rad in phase at dominant_omega by t = "
+                  f"{float(r.t[-1]):.4g} (linearised), more than "
+                  f"{accuracy.PHASE_LIMIT:g}, outside the asymptotic range; ")
     else:
         try:
             cheap = accuracy.coarse_step_estimate(
@@ -77,7 +100,8 @@ def response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.nd
                "--error-estimate)")
     if cheap is not None:
         fields.update(_quantity_errors(cheap))
-        how.append(next(iter(cheap.quantities.values())).method)
+        how.append(("" if halved is None else coarse)
+                   + next(iter(cheap.quantities.values())).method)
         horizon = cheap.horizon
         fields["horizon_how"] = cheap.note
     else:
@@ -88,7 +112,10 @@ def response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.nd
                    "at t_end; an indication only, not shown honest: the higher modes and "
                    "harmonics are not included (set numerics.error_estimate = true for "
                    "dt_half)")
-    if num.error_estimate:
+    if num.error_estimate and halved is not None:
+        fields["dt_half"] = ("the estimate given: the run at dt / 2 is the one made always "
+                             "at this coarse step")
+    elif num.error_estimate:
         if progress is not None:
             progress("response: error estimate, a second run at dt / 2")
         est = accuracy.response_estimate(model, y0, a.t_end, first * h, dt=h,

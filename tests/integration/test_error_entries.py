@@ -327,3 +327,37 @@ def test_hht_on_the_u8_transient_at_its_default_step(tmp_path):
     assert "order 1 assumed" in s["error"]["how"]
     _check_honest(s["error"], true, ("tip_min", "tip_max", "tip_x_range"), 1e-6)
     _check_honest(s["error"]["dt_half"], true, ("tip_min", "tip_max", "tip_x_range"), 1e-6)
+
+
+def test_hht_at_the_coarsest_allowed_step_on_the_growing_transient(tmp_path):
+    """G08 (issue 16): HHT at steps_per_period = 8 (the smallest allowed), u = 8, 6 elements,
+    the growing flutter recorded 5..10. The runs at 2 dt and 4 dt (4 and 2 steps per period)
+    are outside the asymptotic range: the 4 dt run drifts 2.5 rad in phase by t = 10, and
+    their step doubling gave 2.6e-3 for a true tip-X range error of 1.75e-2 (the extreme is
+    the window's last sample, on a rising edge). The always-on estimate is then step
+    halving, within a factor 3 of the true errors against RK4 at half its limit on the same
+    samples (measured: range 1.753e-2 against 1.745e-2, tip-min Y 4.2e-3 against 3.2e-3,
+    tip-max X 3.0e-3 against 3.2e-3)."""
+    numerics = {"integrator": "hht", "steps_per_period": 8}
+    resp = {"response": {"t_end": 10.0, "record_from": 5.0, "perturb_tip": [0.0, 0.001]}}
+    s = _run(_l_pipe(2, 8.0, numerics, resp), "response", tmp_path)
+    e = s["error"]
+    assert s["classification"]["class"] == "unresolved"
+    assert "step halving in place of step doubling" in e["how"], e["how"]
+    rk4_limit, _ = _limit(_l_pipe(2, 8.0, {}, resp))
+    k = math.ceil(s["dt"] / (0.5 * rk4_limit))
+    ref = _run(_l_pipe(2, 8.0, {}, {"response": {
+        **resp["response"], "t_end": s["window"][1] + 0.5 * s["dt"], "dt": s["dt"] / k,
+        "output_every": k}}), "response", tmp_path)  # the same sample times
+    assert ref["window"] == pytest.approx(s["window"], abs=1e-9)
+    true = _true_errors(s, ref)
+    assert true["tip_x_range"] > 1e-2  # a coarse step indeed
+    _check_honest(e, true, ("tip_min", "tip_max", "tip_x_range"), 1e-5)
+
+
+def test_hht_at_its_default_step_keeps_the_cheap_doubling_on_the_same_transient(tmp_path):
+    """The same transient at the default 40 steps per period: the 4 dt run drifts 0.1 rad,
+    so the cheap runs at 2 dt and 4 dt are made (no third run at dt / 2)."""
+    resp = {"response": {"t_end": 10.0, "record_from": 5.0, "perturb_tip": [0.0, 0.001]}}
+    e = _run(_l_pipe(2, 8.0, {"integrator": "hht"}, resp), "response", tmp_path)["error"]
+    assert "runs at 2 dt" in e["how"] and "step halving" not in e["how"], e["how"]
