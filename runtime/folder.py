@@ -19,8 +19,9 @@ writes into a hidden staging folder inside DIR and moves its files in as one set
 summary.json last; the files an earlier summary.json named that this run does not rewrite
 are removed. So summary.json names exactly the files of one run, and a folder without
 summary.json holds no finished run. An interrupted run (Ctrl-C, a kill) leaves DIR as it was
-(a kill may leave hidden leftovers, which the next run removes, or completes if cut short
-during the final moves); a failed one (ComputationError, or InputError found during an
+(SIGINT leaves nothing else, a sweep's workers ended at once: sweeps.run_sweep; a kill may
+leave hidden leftovers, which the next run removes, or completes if cut short during the
+final moves); a failed one (ComputationError, or InputError found during an
 analysis) replaces it by its record: summary.json with ``error`` and the files of the
 analyses it completed. Sweep checkpoints (DIR/.sweep-bifurcation/) outlive every run, so a
 rerun resumes a sweep. One run at a time writes into DIR (a lock, DIR/.ancfpipe.lock while

@@ -2,8 +2,10 @@
 """The one policy for worker pools in sweeps: processes that die with their parent.
 
 sweeps.run_sweep owns such a pool when no executor is given (os.cpu_count() workers at
-most, one per chunk) and shuts it down when the sweep ends, cancelling queued chunks on an
-error or an interrupt; a caller may pass any concurrent.futures executor instead.
+most, one per chunk) and shuts it down when the sweep ends; on an error or an interrupt it
+ends the workers at once (``end``: their points in progress are dropped, the finished ones
+are on disk), so that nothing of the run writes afterwards. A caller may pass any
+concurrent.futures executor instead.
 """
 
 from __future__ import annotations
@@ -38,3 +40,18 @@ def process_pool(max_workers: int | None = None) -> cf.ProcessPoolExecutor:
     """Process pool of ``max_workers`` (default ``workers()``) that die with this process."""
     return cf.ProcessPoolExecutor(max_workers=max_workers or workers(),
                                   initializer=die_with_parent, initargs=(os.getpid(),))
+
+
+def end(pool: cf.ProcessPoolExecutor, timeout: float = 10.0) -> None:
+    """End the pool's workers now (SIGTERM; the tasks they run are dropped) and shut it
+    down, cancelling what is queued: after it returns no worker of the pool runs."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for p in processes:
+        if p.is_alive():
+            p.terminate()
+    for p in processes:
+        p.join(timeout)
+        if p.is_alive():
+            p.kill()
+            p.join(timeout)
+    pool.shutdown(wait=True, cancel_futures=True)

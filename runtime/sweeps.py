@@ -372,7 +372,12 @@ def _run_parallel(
     warm_start: bool,
     executor: cf.Executor,
     reporter: _Reporter,
+    end: Callable[[], None] | None = None,
 ) -> list[PointResult]:
+    """Run the chunks on ``executor``. If the wait is interrupted (or a chunk fails), the
+    queued chunks are cancelled and the running ones told to stop before their next point
+    (the stop marker); with ``end`` (the owned pool's workers ended at once) the marker and
+    any half-written checkpoint are removed, so the folder keeps the finished points only."""
     stop_file = folder / f"{_STOP_PREFIX}{os.getpid()}-{secrets.token_hex(6)}"
     futures = [
         executor.submit(
@@ -402,6 +407,9 @@ def _run_parallel(
         for future in futures:
             future.cancel()
         _signal_stop(stop_file)
+        if end is not None:  # no worker writes after this: the marker is not needed
+            end()
+            _remove_stale_stop_files(folder)
         raise
     return results
 
@@ -413,9 +421,12 @@ def _signal_stop(stop_file: Path) -> None:
 
 
 def _remove_stale_stop_files(folder: Path) -> None:
-    """Remove the stop markers left by earlier interrupted runs."""
+    """Remove the stop markers left by earlier interrupted runs, and the temporary files of
+    checkpoints whose writer was ended part-way (atomic.write's ``.point_*.tmp``)."""
     for entry in os.scandir(folder):
-        if entry.name.startswith(_STOP_PREFIX):
+        name = entry.name
+        if name.startswith(_STOP_PREFIX) or (name.startswith(".point_")
+                                             and name.endswith(".tmp")):
             with contextlib.suppress(OSError):
                 os.unlink(entry.path)
 
@@ -485,10 +496,12 @@ def run_sweep(
 
     Raises:
         ValueError: Bad ``values`` or a checkpoint folder belonging to another sweep.
-        KeyboardInterrupt: Re-raised after cancelling queued chunks (an owned executor is
-            shut down without waiting); finished points stay on disk. Running chunks stop
-            before their next point (a ``.stop-*`` marker file in checkpoint_dir, removed by
-            the next run). A task error propagates the same way, noting the point index.
+        KeyboardInterrupt: Re-raised after cancelling queued chunks; finished points stay
+            on disk. The owned pool's workers are ended at once (the points in progress are
+            dropped), and the folder then holds the finished points only. A caller's
+            executor's running chunks stop before their next point (a ``.stop-*`` marker
+            file in checkpoint_dir, removed by the next run). A task error propagates the
+            same way, noting the point index.
 
     Concurrent runs: one process at a time runs a sweep in ``checkpoint_dir`` (a flock on
     ``checkpoint_dir/lock``, released by the kernel if the process dies). Another process
@@ -501,6 +514,10 @@ def run_sweep(
     vals = _prepare_values(values)
     folder = Path(checkpoint_dir)
     folder.mkdir(parents=True, exist_ok=True)
+    # the workers get the folder's real path: reached through a link (the output folder's
+    # staging links its lasting checkpoints), it would break when the link goes, and a
+    # worker still running would write its point into a staging folder made again
+    folder = folder.resolve()
     workers = _worker_count(executor)
     chunk_count = max(1, min(int(n_chunks or workers), max(vals.size, 1)))
     weights = None
@@ -545,9 +562,10 @@ def _run_with_executor(
         return _run_parallel(task, folder, chunks, warm_start, executor, reporter)
     pool = pools.process_pool(min(pools.workers(), len(chunks)))
     try:
-        results = _run_parallel(task, folder, chunks, warm_start, pool, reporter)
+        results = _run_parallel(task, folder, chunks, warm_start, pool, reporter,
+                                end=lambda: pools.end(pool))
     except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
+        pools.end(pool)
         raise
     pool.shutdown(wait=True)
     return results

@@ -17,6 +17,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from ancfpipe import atomic
 from cases import COARSE_L_GEOMETRY
@@ -283,6 +284,52 @@ def test_interrupted_sweep_keeps_its_checkpoints_and_resumes(tmp_path):
     assert summary["analyses"]["bifurcation"]["checkpoints"].startswith(
         os.fspath(out / ".sweep-bifurcation") + os.sep)  # the lasting folder, not the staging
     assert len(summary["analyses"]["bifurcation"]["samples"]) == VALUES
+
+
+@pytest.mark.slow  # about 8 s each: a sweep started and interrupted
+@pytest.mark.parametrize("to", ["parent", "group"])
+def test_interrupted_sweep_leaves_no_staging_or_stop_files(tmp_path, to):
+    """G23 (issue 16): SIGINT to the run alone ("parent", as `kill -INT`) or to its process
+    group with the pool's workers ("group", as Ctrl-C in a terminal), once a point is
+    checkpointed. The folder then holds what it held (nothing) and the sweep's finished
+    points: no .ancfpipe-staging-* (a worker still running used to write its point into a
+    staging folder made again through the removed link), no .stop-* marker, no lock, no
+    half-written checkpoint; and nothing appears after the run has exited (no worker is
+    left)."""
+    scene = write(tmp_path, PIPE + SWEEP)
+    out = tmp_path / "out"
+    proc = subprocess.Popen(command(scene, out, "-q"), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        until(lambda: points(out), proc)
+        if to == "group":
+            os.killpg(proc.pid, signal.SIGINT)
+        else:
+            proc.send_signal(signal.SIGINT)
+        _, stderr = proc.communicate(timeout=TIMEOUT)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, stderr
+    assert "finished sweep points stay in" in last_line(stderr), stderr
+
+    def tree() -> dict[str, tuple[int, int]]:
+        return {os.path.relpath(os.path.join(root, n), out): (os.lstat(os.path.join(root, n))
+                                                              .st_mtime_ns, 0)
+                for root, dirs, files in os.walk(out) for n in dirs + files}
+
+    found = tree()
+    top = {name for name in found if os.sep not in name}
+    assert top == {".sweep-bifurcation"}, found
+    (key,) = [p for p in (out / ".sweep-bifurcation").iterdir()]
+    names = {p.name for p in key.iterdir()}
+    kept = {n for n in names if n.startswith("point_") and n.endswith(".npz")}
+    assert names == {"manifest.json"} | kept and 1 <= len(kept) < VALUES, names
+    for name in kept:  # whole checkpoints, each of its value
+        with np.load(key / name) as data:
+            assert np.isfinite(float(data["value"])) and data["samples"].size == 8
+    time.sleep(1.0)
+    assert tree() == found  # no worker wrote afterwards
 
 
 def test_commit_cut_short_is_completed_by_recover(tmp_path):
