@@ -42,6 +42,7 @@ import scipy  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+import window_report  # noqa: E402
 from ancfpipe import __version__, atomic, dynamics, eigen, statics, stepping, timestep  # noqa: E402
 from ancfpipe import accuracy as acc
 from ancfpipe import defaults as D  # noqa: E402
@@ -1839,6 +1840,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     sp_est = section("spatial estimators", spatial_estimators, spatial, args.quick)
     wp = section("work-precision", work_precision, args.quick)
     tm_est = section("temporal estimators", temporal_estimators, wp, args.quick)
+    windows = section("window estimators", window_report.study, args.quick)
     stiff = section("stiff cases", stiff_section, args.quick)
     extreme = section("extreme cases", extreme_section, args.quick)
     blas = blas_threads_effect()
@@ -1857,7 +1859,8 @@ All quantities are dimensionless (lengths / L, time tau of eq. 4). The machine i
 other work; wall times are what this run saw.
 """)
     page.parts += rep.parts  # 1. spatial convergence
-    checks = estimators_text(page, figs, sp_est, tm_est)  # 2.
+    checks = estimators_text(page, figs, sp_est, tm_est + windows.rows)  # 2.
+    page.add(windows.text)  # 2., the windows of issue 16 (G07, G08)
     wp_text(page, figs, wp)  # 3.
     stiff_text(page, figs, stiff)  # 4.
     extreme_text(page, extreme)  # 5.

@@ -30,6 +30,7 @@ from .geometry import build_pipe
 from .integrators import RANGE_FLOOR, amplification
 from .jsonable import plain
 from .model import Model
+from .record import tip_extremes
 from .spectra import dominant_frequency
 from .statics import continuation, solve_tangent
 from .stepping import Options, coefficients
@@ -296,33 +297,6 @@ def newton_tip_error(model: Model, us: Sequence[float], q: np.ndarray) -> np.nda
 # --------------------------------------------------------------------------- responses
 
 
-def tip_extremes(t: np.ndarray, x: np.ndarray, xdot: np.ndarray) -> tuple[float, float]:
-    """(min, max) of x(t) between samples: each interval where the rate changes sign is
-    interpolated by the cubic Hermite polynomial of (x, xdot) at its ends, so the sampling
-    error is O(h^4) (raw sample extremes: (omega h)^2 / 8 of the amplitude)."""
-    t, x, v = (np.asarray(a, dtype=float) for a in (t, x, xdot))
-    lo, hi = float(x.min()), float(x.max())
-    h = np.diff(t)
-    i = np.flatnonzero(v[:-1] * v[1:] <= 0.0)
-    if i.size == 0:
-        return lo, hi
-    x0, x1, d0, d1 = x[i], x[i + 1], h[i] * v[i], h[i] * v[i + 1]
-    a = 6 * x0 + 3 * d0 - 6 * x1 + 3 * d1  # p'(s) = a s^2 + b s + c on s in [0, 1]
-    b = -6 * x0 - 4 * d0 + 6 * x1 - 2 * d1
-    c = d0
-    disc = np.sqrt(np.maximum(b * b - 4 * a * c, 0.0))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        lin = np.where(b != 0, -c / b, 0.0)
-        roots = [np.where(np.abs(a) > 1e-14 * (np.abs(b) + np.abs(c)),
-                          (-b + sg * disc) / (2 * a), lin) for sg in (1.0, -1.0)]
-    for s in roots:
-        s = np.clip(np.nan_to_num(s, nan=0.0), 0.0, 1.0)
-        p = ((2 * s**3 - 3 * s**2 + 1) * x0 + (s**3 - 2 * s**2 + s) * d0
-             + (-2 * s**3 + 3 * s**2) * x1 + (s**3 - s**2) * d1)
-        lo, hi = min(lo, float(p.min())), max(hi, float(p.max()))
-    return lo, hi
-
-
 def response_quantities(t: np.ndarray, tip: np.ndarray, rate: np.ndarray,
                         window: tuple[float, float], period: float | None = None,
                         probes: Sequence[float] = ()) -> dict[str, np.ndarray]:
@@ -369,6 +343,8 @@ class ResponseEstimate:
         parted: the runs parted before the end of the window.
         note: one sentence for the user.
         dt: the caller's step. wall_time: seconds for both runs.
+        runs: the response_quantities of every run compared, the caller's first (their
+            spread over a chaotic window: window_stats.window_spread).
     """
 
     quantities: dict[str, Estimate]
@@ -377,6 +353,7 @@ class ResponseEstimate:
     note: str
     dt: float
     wall_time: float
+    runs: tuple[dict, ...] = ()
 
 
 def predictability_horizon(t: np.ndarray, a: np.ndarray, b: np.ndarray,
@@ -438,7 +415,7 @@ def response_estimate(model: Model, y0: np.ndarray, t_end: float,
                 "(chaotic motion, or the phase drift of a periodic one)")
     else:
         note = f"step doubling at dt = {h:.4g}: the runs stay within {PART_DISTANCE:g}"
-    return ResponseEstimate(out, horizon, parted, note, h, wall)
+    return ResponseEstimate(out, horizon, parted, note, h, wall, (qc, qf))
 
 
 def _pointwise_times(name, window, period, probes, value) -> np.ndarray:
@@ -591,7 +568,8 @@ def coarse_step_estimate(model: Model, y0: np.ndarray, t_end: float, step, t: np
                 "before it")
     else:
         note = f"the runs at dt and 2 dt part by {PART_DISTANCE:g} at t = {horizon:.4g}"
-    return ResponseEstimate(out, horizon, horizon is not None, note, h, wall)
+    return ResponseEstimate(out, horizon, horizon is not None, note, h, wall,
+                            tuple(qs))
 
 
 def linearised_error(integrator: str, omega: float, h: float,

@@ -18,6 +18,7 @@ import numpy as np
 from . import defaults as D
 from .errors import InputError
 from .model import Model
+from .record import tip_extremes
 from .stepping import NEWTON, Options, Run, check, genalpha_parameters
 from .stepping import run as run_once
 from .timestep import StepChoice, choose_step, step_onto
@@ -165,6 +166,8 @@ def step_of(model: Model, y0: np.ndarray, options: Options) -> StepChoice:
 def run(model: Model, y0: np.ndarray, t0: float, t_end: float, options: Options) -> Run:
     """Every run of one dynamics.simulate from y0 = [q_free, qd_free] at t0 to t_end, each
     checked (stepping.check); the reported run, with ``error`` and the ``work`` of all.
+    With an estimate, ``error["runs"]`` holds every run's window_statistics (the reported
+    run's among them), in the order made.
 
     Fixed step (no tolerance): one run; with ``estimate`` a second at dt / 2 (no snapshots, the
     same record times) and the error of the first |Q_dt - Q_dt/2| 2^p / (2^p - 1), p the order
@@ -196,11 +199,14 @@ def run(model: Model, y0: np.ndarray, t0: float, t_end: float, options: Options)
     def once(h: float, atol: float, opts: Options = options, rhs=fo) -> Run:
         return check(run_once(rhs, model, y0, t0, t_end, opts, step, h, atol))
 
+    statistics: list[dict] = []  # each run's window statistics, in the order made
+
     def count(*runs: Run) -> None:
         for r in runs:
             for k in ("steps", "rejected", "newton", "factorisations"):
                 work[k] += getattr(r, k)
             work["runs"] += 1
+            statistics.append(window_statistics(r))
 
     def go(h: float, atol: float, opts: Options = options) -> Run:
         out = once(h, atol, opts)
@@ -217,6 +223,7 @@ def run(model: Model, y0: np.ndarray, t0: float, t_end: float, options: Options)
             err = _relative_errors(r.quantities, fine.quantities, (p - 1.0) / p)
             err["how"] = (f"second run at dt / 2: |Q(dt) - Q(dt / 2)| 2^p / (2^p - 1), "
                           f"p = {ORDER[options.method]}")
+            err["runs"] = statistics
         return replace(r, error=err, work=work)
     atol_a = LOCAL_PER_TOLERANCE * tolerance
     # B at atol_a / 8 (what a tip range of 1 / 8 or more asks) on a second thread beside A;
@@ -259,11 +266,24 @@ def run(model: Model, y0: np.ndarray, t0: float, t_end: float, options: Options)
         cuts *= cut
     err["how"] = ("Richardson from two runs at local tolerances atol and atol * r: "
                   "|Q(atol) - Q(r atol)| / (r^(2/3) - 1)")
+    err["runs"] = statistics
     if options.estimate:
         err["tolerance_met"] = bool(err["max"] <= tolerance)
         if not err["tolerance_met"]:
             err["how"] += "; " + not_met(tolerance, history, cuts, work["runs"])
     return replace(r, error=err, work=work)
+
+
+def window_statistics(r: Run) -> dict:
+    """The window statistics of a run's tip record: ``tip_min`` and ``tip_max`` [X, Y]
+    (record.tip_extremes, between samples) and ``dominant_omega`` (stepping.quantities);
+    empty without a tip record. Over a chaotic window they differ between runs by the
+    statistics' spread (window_stats.window_spread reads them from Run.error["runs"])."""
+    if r.tip is None or r.t.size < 2:
+        return {}
+    ext = [tip_extremes(r.t, r.tip[:, c], r.tip_rate[:, c]) for c in range(2)]
+    return {"tip_min": [e[0] for e in ext], "tip_max": [e[1] for e in ext],
+            "dominant_omega": r.quantities["frequency"]}
 
 
 def not_met(tolerance: float, history: list[float], cuts: float, runs: int) -> str:

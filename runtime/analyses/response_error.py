@@ -10,8 +10,10 @@ import numpy as np
 
 from .. import accuracy
 from ..errors import ComputationError
+from ..integrators import RANGE_FLOOR
 from ..model import Model
 from ..scene_types import ResponseAnalysis, Scene
+from ..window_stats import window_spread
 from .common import error_entry
 from .presentation import NOT_ESTIMATED, Progress
 
@@ -56,7 +58,7 @@ def response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.nd
             how.append("the motion is chaotic (classification): its runs part after the "
                        "predictability horizon, so no step meets a pointwise tolerance on "
                        "it; report its statistics (bifurcation samples, spectra) instead")
-        fields.update({k: v for k, v in r.error.items() if k != "how"})
+        fields.update({k: v for k, v in r.error.items() if k not in ("how", "runs")})
         own = "not estimated: the integrator's own estimate (a second run) is the one given"
         fields["dt_half"] = own
         if period is None and "strobe" in fields:
@@ -65,13 +67,19 @@ def response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.nd
             fields[k] = ("not estimated: the integrator's two runs are compared on the tip-X "
                          "range, the frequency and the strobe samples (relative errors) only")
         horizon = f"{own}; where its runs part is not recorded"
-        return error_entry(how, t0, **_pointwise(fields, chaotic, horizon))
+        irregular = summary["classification"].get("class") in ("unresolved", "quasi-periodic")
+        spread = (_spread_fields(r, r.error.get("runs", ()), summary)
+                  if chaotic or irregular else None)
+        return error_entry(how, t0, **_pointwise(fields, chaotic, horizon, spread, irregular,
+                                                 parted=irregular))
     cheap = halved = None
     omega = summary["dominant_omega"]
     # the phase of a free oscillation drifts, a forced one's is held by the forcing, and a
     # recurring (or static) window's extremes do not move with it: only an unforced
     # unresolved window (a transient) is checked
-    drifts = period is None and summary["classification"].get("class") == "unresolved"
+    cls = summary["classification"].get("class")
+    drifts = period is None and cls == "unresolved"
+    irregular = cls in ("unresolved", "quasi-periodic")  # no recurrence: may be chaotic
     phase = (accuracy.coarse_phase(r.method, omega, h, float(r.t[-1]), num.hht_alpha)
              if drifts and isinstance(omega, float) and omega > 0 else 0.0)
     if r.method == "rk4" and 2.0 * h > accuracy.RK4_DOUBLING_LIMIT * step.dt_max:
@@ -121,7 +129,9 @@ def response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.nd
         est = accuracy.response_estimate(model, y0, a.t_end, first * h, dt=h,
                                          integrator=r.method, hht_alpha=num.hht_alpha,
                                          period=period)
-        fine = _pointwise(_quantity_errors(est), chaotic, est.horizon)
+        fine = _pointwise(_quantity_errors(est), chaotic, est.horizon,
+                          _spread_fields(r, est.runs, summary)
+                          if chaotic or est.parted else None, irregular)
         fine["horizon_how"] = est.note
         fine["wall_time"] = est.wall_time
         fields["dt_half"] = fine
@@ -131,7 +141,9 @@ def response_error(scene: Scene, model: Model, a: ResponseAnalysis, r, y0: np.nd
         how.append(f"dt_half: {next(iter(est.quantities.values())).method}")
     else:
         fields["dt_half"] = NOT_ESTIMATED
-    return error_entry(how, t0, **_pointwise(fields, chaotic, horizon))
+    spread = (_spread_fields(r, () if cheap is None else cheap.runs, summary)
+              if chaotic or isinstance(horizon, float) else None)
+    return error_entry(how, t0, **_pointwise(fields, chaotic, horizon, spread, irregular))
 
 
 def _quantity_errors(est) -> dict:
@@ -171,24 +183,70 @@ def _sampling_error(summary: dict, spacing: float) -> float | str:
     return (w * spacing) ** 4 / 384.0 * half
 
 
-def _pointwise(fields: dict, chaotic: bool, horizon) -> dict:
+def _pointwise(fields: dict, chaotic: bool, horizon, spread: dict | None = None,
+               irregular: bool = False, parted: bool | None = None) -> dict:
     """The ``horizon`` of two runs (None: they stay within accuracy.PART_DISTANCE; a string:
-    there is no second run) and, for chaotic motion or runs that part, the pointwise errors
-    (``strobe``) replaced by what they mean; ``max`` then of tip_x_range and frequency."""
-    fields = dict(fields, horizon=horizon)
-    parted = isinstance(horizon, float)
-    if not (chaotic or parted):
+    there is no second run), ``kind`` ("error", or "spread" where the window statistics'
+    entries are spreads) and, for chaotic motion or runs that part, the pointwise errors
+    (``strobe``) replaced by what they mean; ``max`` then of tip_x_range and frequency.
+
+    ``spread`` (``_spread_fields``): a chaotic window's statistics (tip_min, tip_max,
+    tip_x_range, frequency) get it in place of their errors, labelled; an ``irregular``
+    window (unresolved or quasi-periodic: no recurrence) whose runs part (``parted``;
+    default: a horizon is given) keeps its errors (they are errors for a motion drifting in
+    phase) and gets the spread beside them (``spread``: should the motion be chaotic)."""
+    fields = dict(fields, horizon=horizon, kind="error")
+    known = isinstance(horizon, float)
+    beside = (spread is not None and irregular and not chaotic
+              and (known if parted is None else parted))
+    if not (chaotic or known or beside):
         return fields
-    when = f"t = {horizon:.4g}" if parted else "a time not estimated"
-    if "strobe" in fields:
-        fields["strobe"] = (f"meaningless: the runs part by {accuracy.PART_DISTANCE:g} at "
-                            f"{when} (the predictability horizon); pointwise values after it "
-                            "have no error")
-    spread = [fields.get(k) for k in ("tip_x_range", "frequency")]
-    fields["max"] = max((v for v in spread if isinstance(v, float)), default=None)
-    fields["note"] = ("chaotic (classification): tip_x_range and frequency errors are the "
-                      "spread of two runs, not errors" if chaotic else
-                      f"the runs part at {when}: chaotic motion (then tip_x_range and "
-                      "frequency errors are only the spread of two runs) or the phase drift "
-                      "of a periodic one (then they are errors)")
+    if chaotic or known:
+        when = f"t = {horizon:.4g}" if known else "a time not estimated"
+        if "strobe" in fields:
+            fields["strobe"] = (f"meaningless: the runs part by {accuracy.PART_DISTANCE:g} at "
+                                f"{when} (the predictability horizon); pointwise values after "
+                                "it have no error")
+        note = ("chaotic (classification): tip_x_range and frequency errors are the spread "
+                "of two runs, not errors" if chaotic else
+                f"the runs part at {when}: chaotic motion (then tip_x_range and frequency "
+                "errors are only the spread of two runs) or the phase drift of a periodic one "
+                "(then they are errors)")
+        values = [fields.get(k) for k in ("tip_x_range", "frequency")]
+        fields["max"] = max((v for v in values if isinstance(v, float)), default=None)
+    else:
+        note = ("no recurrence (classification): a chaotic motion (then tip_x_range and "
+                "frequency errors are only the spread of runs) or a periodic or "
+                "quasi-periodic one (then they are errors)")
+    if chaotic and spread is not None:
+        how = spread.pop("how")
+        fields.update(spread, kind="spread", spread_how=how)
+        values = [fields.get(k) for k in ("tip_x_range", "frequency")]
+        fields["max"] = max((v for v in values if isinstance(v, float)), default=None)
+        note = ("chaotic (classification): tip_min, tip_max, tip_x_range and frequency are "
+                "statistics of the window, and their entries are its spread (about one "
+                "standard deviation over realisations of the motion: what a converged run's "
+                "value may differ by; spread_how), not errors")
+    elif beside:
+        fields["spread_how"] = spread.pop("how")
+        fields["spread"] = spread
+        note += ("; should it be chaotic (analysis.response.lyapunov = true tells), the "
+                 "window statistics are uncertain by their spread instead (spread, "
+                 "spread_how)")
+    fields["note"] = note
     return fields
+
+
+def _spread_fields(r, runs, summary: dict) -> dict:
+    """window_stats.window_spread of the reported run's record (and the ``runs``' statistics) in
+    the error entry's units: tip_min and tip_max absolute [X, Y], tip_x_range relative to
+    the range (at least RANGE_FLOOR) and frequency to dominant_omega, with ``how``."""
+    spread = window_spread(r.t, r.tip, r.tip_rate, runs)
+    rng = summary["tip_max"][0] - summary["tip_min"][0]
+    w = summary["dominant_omega"]
+    frequency = (float(spread["dominant_omega"] / w)
+                 if isinstance(w, float) and w > 0 and np.isfinite(spread["dominant_omega"])
+                 else f"none: no dominant frequency ({w})")
+    return {"tip_min": spread["tip_min"].tolist(), "tip_max": spread["tip_max"].tolist(),
+            "tip_x_range": float(spread["tip_x_range"] / max(abs(rng), RANGE_FLOOR)),
+            "frequency": frequency, "how": spread["method"]}

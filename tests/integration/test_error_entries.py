@@ -307,7 +307,8 @@ def test_chaotic_motion_replaces_pointwise_errors_even_without_parting():
     out = an.response_error._pointwise(fields, True, None)
     assert out["strobe"].startswith("meaningless") and out["max"] == 2e-3
     assert out["horizon"] is None and out["note"].startswith("chaotic")
-    assert an.response_error._pointwise(fields, False, None) == {**fields, "horizon": None}
+    assert an.response_error._pointwise(fields, False, None) == {**fields, "horizon": None,
+                                                                 "kind": "error"}
 
 
 def test_hht_on_the_u8_transient_at_its_default_step(tmp_path):

@@ -63,10 +63,14 @@ def test_a_tolerance_sweep_reports_each_values_estimate_honestly():
 
 @pytest.mark.slow
 def test_a_genalpha_response_says_why_and_labels_chaos():
-    """G06: the paper's L-pipe at u = 5, d0 = 0.05, omega = 70.5 (chaotic: a positive largest
-    exponent) by genalpha at tolerance 1e-3: tip_min and tip_max say why they have no number;
-    the strobe's relative error is replaced by what it means, and a note labels tip_x_range
-    and frequency as the spread of two runs."""
+    """G06, G07: the paper's L-pipe at u = 5, d0 = 0.05, omega = 70.5 (chaotic: a positive
+    largest exponent) by genalpha at tolerance 1e-3, window 10..20: the strobe's relative
+    error is replaced by what it means; tip_min, tip_max, tip_x_range and frequency are the
+    window's statistics and carry their spread, labelled (kind "spread", the note). The
+    tip-X range's spread is within a factor 3 of its standard deviation over 24 RK4
+    realisations (perturb_tip (0, 0.001 (1 + 1e-4 k)), dt = 2e-4: range 0.5110 +- 0.0072,
+    bench/window_report.py, docs/accuracy.md section 2), and the range's distance from their
+    mean within 3 spreads (measured: spread 0.0060, range 0.5119)."""
     text = open(scenes.path("fig10c_responses_u5_d005_omega70p5"), encoding="utf-8").read()
     data = tomllib.loads(text)
     data["numerics"] = {"integrator": "genalpha", "tolerance": 1e-3}
@@ -76,13 +80,19 @@ def test_a_genalpha_response_says_why_and_labels_chaos():
     res = run(parse_scene(data, "chaos.toml")).response
     assert res.classification["class"] == "chaotic"
     err = res.error
-    assert err["tip_min"].startswith("not estimated") and err["tip_max"].startswith(
-        "not estimated")
+    assert err["kind"] == "spread" and "statistics of the window" in err["note"]
+    assert "sub-window" in err["spread_how"] and "4 runs" in err["spread_how"]
+    assert np.shape(err["tip_min"]) == (2,) and np.shape(err["tip_max"]) == (2,)
+    s = res.summary
+    rng = s["tip_max"][0] - s["tip_min"][0]
+    spread = err["tip_x_range"] * rng  # relative to the range, as the errors
+    sigma, mean = 0.0072, 0.5110  # 24 RK4 realisations (docs/accuracy.md, section 2)
+    assert sigma / 3 <= spread <= 3 * sigma, spread
+    assert abs(rng - mean) <= 3 * spread, (rng, spread)
     assert isinstance(err["strobe"], str) and err["strobe"].startswith("meaningless")
     # G05: not met, and the chaos explanation is given because the class is chaotic
     assert err["tolerance_met"] is False
     assert "NOT met" in err["how"] and "the motion is chaotic (classification)" in err["how"]
-    assert "spread of two runs" in err["note"]
     assert err["max"] == max(err["tip_x_range"], err["frequency"])
 
 
