@@ -305,7 +305,8 @@ def not_met(tolerance: float, history: list[float], cuts: float, runs: int) -> s
         return text + said + (": the runs converge as the order says, and the retries stop "
                               f"after two, each cutting at most {MAX_CUT:g} times); a "
                               f"tolerance tighter by the factor missed, about "
-                              f"{tolerance * tolerance / reached:.1g}, meets it")
+                              f"{max(tolerance * tolerance / reached, D.MIN_TOLERANCE):.1g}, "
+                              "meets it")
     if fell >= 2.0:
         return text + said + (": the runs converge, more slowly than the order says (not yet "
                               "in their asymptotic range), and the retries stop after two, "
