@@ -19,6 +19,7 @@ from . import checks
 from . import defaults as D
 from .errors import InputError
 from .model import Model
+from .record import tip_extremes
 from .stepping import NEWTON, Options, Run, check, genalpha_parameters
 from .stepping import run as run_once
 from .timestep import StepChoice, choose_step, step_onto
@@ -140,9 +141,10 @@ def validate(options: Options) -> None:
     if tolerance is not None and method == "rk4":
         raise InputError("numerics.tolerance", "RK4 is fixed-step (the paper's scheme)",
                          'use numerics.integrator = "genalpha" with a tolerance, or give dt')
-    if tolerance is not None and not 0.0 < tolerance < 1.0:
-        raise InputError("numerics.tolerance", f"{tolerance!r} is not in (0, 1)",
-                         "give a relative error such as 1e-3")
+    if tolerance is not None and not D.MIN_TOLERANCE <= tolerance < 1.0:
+        raise InputError("numerics.tolerance",
+                         f"{tolerance!r} is not in [{D.MIN_TOLERANCE:g}, 1)",
+                         D.option("numerics", "tolerance").fix)
     if tolerance is not None and options.watch is not None:
         raise InputError("watch", "a tolerance is met on the tip's quantities",
                          "record the tip (watch = None) with a tolerance")
@@ -178,6 +180,8 @@ def step_of(model: Model, y0: np.ndarray, options: Options) -> StepChoice:
 def run(model: Model, y0: np.ndarray, t0: float, t_end: float, options: Options) -> Run:
     """Every run of one dynamics.simulate from y0 = [q_free, qd_free] at t0 to t_end, each
     checked (stepping.check); the reported run, with ``error`` and the ``work`` of all.
+    With an estimate, ``error["runs"]`` holds every run's window_statistics (the reported
+    run's among them), in the order made.
 
     Fixed step (no tolerance): one run; with ``estimate`` a second at dt / 2 (no snapshots, the
     same record times) and the error of the first |Q_dt - Q_dt/2| 2^p / (2^p - 1), p the order
@@ -209,11 +213,14 @@ def run(model: Model, y0: np.ndarray, t0: float, t_end: float, options: Options)
     def once(h: float, atol: float, opts: Options = options, rhs=fo) -> Run:
         return check(run_once(rhs, model, y0, t0, t_end, opts, step, h, atol))
 
+    statistics: list[dict] = []  # each run's window statistics, in the order made
+
     def count(*runs: Run) -> None:
         for r in runs:
             for k in ("steps", "rejected", "newton", "factorisations"):
                 work[k] += getattr(r, k)
             work["runs"] += 1
+            statistics.append(window_statistics(r))
 
     def go(h: float, atol: float, opts: Options = options) -> Run:
         out = once(h, atol, opts)
@@ -230,6 +237,7 @@ def run(model: Model, y0: np.ndarray, t0: float, t_end: float, options: Options)
             err = _relative_errors(r.quantities, fine.quantities, (p - 1.0) / p)
             err["how"] = (f"second run at dt / 2: |Q(dt) - Q(dt / 2)| 2^p / (2^p - 1), "
                           f"p = {ORDER[options.method]}")
+            err["runs"] = statistics
         return replace(r, error=err, work=work)
     atol_a = LOCAL_PER_TOLERANCE * tolerance
     # B at atol_a / 8 (what a tip range of 1 / 8 or more asks) on a second thread beside A;
@@ -257,6 +265,7 @@ def run(model: Model, y0: np.ndarray, t0: float, t_end: float, options: Options)
     Q = r.quantities
     ratio = atol_a / atol
     err = _relative_errors(Q, Qa, ratio ** (2.0 / 3.0) - 1.0)
+    history, cuts = [err["max"]], 1.0
     for _ in range(2):
         if not options.estimate or err["max"] <= tolerance:
             break
@@ -267,10 +276,58 @@ def run(model: Model, y0: np.ndarray, t0: float, t_end: float, options: Options)
         r = go(dt, atol)
         Q = r.quantities
         err = _relative_errors(Q, Qa, cut ** (2.0 / 3.0) - 1.0)
+        history.append(err["max"])
+        cuts *= cut
     err["how"] = ("Richardson from two runs at local tolerances atol and atol * r: "
                   "|Q(atol) - Q(r atol)| / (r^(2/3) - 1)")
-    if options.estimate and err["max"] > tolerance:
-        err["how"] += (f"; the tolerance {tolerance:g} is NOT met after "
-                       f"{work['runs']} runs (a chaotic motion's runs part, so no "
-                       "step meets a pointwise tolerance there)")
+    err["runs"] = statistics
+    if options.estimate:
+        err["tolerance_met"] = bool(err["max"] <= tolerance)
+        if not err["tolerance_met"]:
+            err["how"] += "; " + not_met(tolerance, history, cuts, work["runs"])
     return replace(r, error=err, work=work)
+
+
+def window_statistics(r: Run) -> dict:
+    """The window statistics of a run's tip record: ``tip_min`` and ``tip_max`` [X, Y]
+    (record.tip_extremes, between samples) and ``dominant_omega`` (stepping.quantities);
+    empty without a tip record. Over a chaotic window they differ between runs by the
+    statistics' spread (window_stats.window_spread reads them from Run.error["runs"])."""
+    if r.tip is None or r.t.size < 2:
+        return {}
+    ext = [tip_extremes(r.t, r.tip[:, c], r.tip_rate[:, c]) for c in range(2)]
+    return {"tip_min": [e[0] for e in ext], "tip_max": [e[1] for e in ext],
+            "dominant_omega": r.quantities["frequency"]}
+
+
+def not_met(tolerance: float, history: list[float], cuts: float, runs: int) -> str:
+    """What is true of a tolerance the runs did not meet: the estimate reached, and whether
+    it fell as the local tolerance was cut (``history``: the estimate after each pair of
+    runs; ``cuts``: the product of the cuts), which tells runs that converge too slowly from
+    runs that do not converge. Nothing here knows the motion's class: a chaotic motion's
+    explanation is the analysis's (analyses.response_error)."""
+    reached = history[-1]
+    text = (f"the tolerance {tolerance:g} is NOT met: the estimate reached {reached:.2g} "
+            f"after {runs} runs")
+    if len(history) < 2:
+        return text + " (no retry was made)"
+    steps = " -> ".join(f"{v:.2g}" for v in history)
+    predicted, fell = cuts ** (2.0 / 3.0), history[0] / reached if reached > 0 else math.inf
+    said = (f" ({steps} as the local tolerance was cut {cuts:.3g} times, where the method's "
+            f"order predicts a fall of {predicted:.3g} times")
+    if fell >= 0.5 * predicted:
+        return text + said + (": the runs converge as the order says, and the retries stop "
+                              f"after two, each cutting at most {MAX_CUT:g} times); a "
+                              f"tolerance tighter by the factor missed, about "
+                              f"{max(tolerance * tolerance / reached, D.MIN_TOLERANCE):.1g}, "
+                              "meets it")
+    if fell >= 2.0:
+        return text + said + (": the runs converge, more slowly than the order says (not yet "
+                              "in their asymptotic range), and the retries stop after two, "
+                              f"each cutting at most {MAX_CUT:g} times); the numbers carry "
+                              "this estimate, not the tolerance: a fixed step checked by "
+                              "numerics.error_estimate (rk4, or hht with dt) gives an error "
+                              "to rely on")
+    return text + said + (": the runs do not converge on this window, their records "
+                          "differing as much at every tolerance, so no step meets a "
+                          "pointwise tolerance here)")
