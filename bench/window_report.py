@@ -45,6 +45,7 @@ STATISTICS = ("tip-X range", "tip min X", "tip max X", "tip min Y", "tip max Y",
 
 
 def log(msg: str) -> None:
+    """A progress line on stderr, with the time."""
     print(f"[windows {time.strftime('%H:%M:%S')}] {msg}", file=sys.stderr, flush=True)
 
 
