@@ -76,7 +76,10 @@ def test_a_genalpha_response_says_why_and_labels_chaos():
     data["numerics"] = {"integrator": "genalpha", "tolerance": 1e-3}
     data["analysis"] = {"response": {"t_end": 20.0, "record_from": 10.0,
                                      "perturb_tip": [0.0, 0.001], "lyapunov": True,
-                                     "lyapunov_time": 10.0}}
+                                     "lyapunov_time": 30.0}}
+    # 30, not 10: over 10 the exponent's interval (about +-1.3) straddles 0 or not with
+    # round-off-level changes of the trajectory (measured 0.35 +- 1.2 and 1.57 +- 1.3 on two
+    # builds whose kernels differ only in the order of their sums); over 30: 1.13 +- 0.54
     res = run(parse_scene(data, "chaos.toml")).response
     assert res.classification["class"] == "chaotic"
     err = res.error
