@@ -25,6 +25,7 @@ the axis and is still the right step.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -33,9 +34,11 @@ import numpy as np
 
 from . import checks
 from . import defaults as D
+from . import static_arclength as arclength
 from ._core import BandLU
 from .errors import ComputationError, param
 from .model import Model
+from .static_arclength import BranchPoint, Fold, TurnedBack
 
 #: Further Newton steps after convergence, each kept if it lowers the residual.
 POLISH_STEPS = 3
@@ -43,6 +46,11 @@ POLISH_STEPS = 3
 STALL_STEP = 1e-8
 #: Iterations without halving the best correction that count as a stall below STALL_STEP.
 STALL_ITERATIONS = 3
+#: A step in u whose Newton correction exceeds this times the tangent predictor's increment
+#: (max norms) has jumped to another branch (at a fold's tip, or across two folds): it is
+#: refused and halved. On the shipped scenes the ratio is at most 0.5 (0.5 exactly where the
+#: path starts like u^2).
+JUMP_RATIO = 1.0
 #: Reciprocal condition number (1-norm) below which the tangent counts as singular.
 RCOND_MIN = np.finfo(float).eps
 
@@ -61,8 +69,13 @@ class StaticPath:
         q: (n_u, n_coords) full coordinates of each equilibrium.
         residual: max |K_u q + f_el(q)| on the free coordinates at each state (dimensionless
             force, absolute).
-        steps: continuation steps taken (accepted), for the record.
+        steps: continuation steps taken (accepted, natural and pseudo-arclength), for the
+            record.
         relative: residual / s at each state (s: the force scale of the module docstring).
+        folds: the folds passed on the way (static_arclength.Fold, q in full coordinates),
+            in path order (each continuation's: from 0 up, then from 0 down).
+        branch: folds passed before each state (0: on the branch from u = 0).
+        branch_points: bifurcations bracketed on the way (static_arclength.BranchPoint).
     """
 
     u: np.ndarray
@@ -70,6 +83,9 @@ class StaticPath:
     residual: np.ndarray
     steps: int
     relative: np.ndarray | None = None
+    folds: tuple[Fold, ...] = ()
+    branch: np.ndarray | None = None
+    branch_points: tuple[BranchPoint, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -82,7 +98,8 @@ class NewtonResult:
         scale: force scale s at the last iterate (module docstring).
         converged: both tests of the module docstring met.
         cause: why it stopped unconverged ("singular", "nonfinite", "stalled" or
-            "iterations"; "" if converged). detail: text for the message (e.g. rcond).
+            "iterations"; "" if converged; "jumped": a continuation step refused by
+            JUMP_RATIO). detail: text for the message (e.g. rcond).
         step: max |dq| / max(1, max |q|) of the last correction computed.
     """
 
@@ -312,11 +329,16 @@ def continuation(model: Model, targets: Sequence[float], u_step: float = D.U_STE
 
     The step in u is at most ``u_step``, halved when Newton fails, and the predictor is the
     path tangent dq/du = -K^-1 dR/du (docs/model.md, "Static continuation": a jump of 1 in u
-    fails near u = 9). The states are returned in the order reached (targets ascending, or
-    descending below u_start). The model is not changed (each u is ``model.at(u=...)``). Raises
-    ComputationError if Newton fails at u_start, stalls at round-off above ``tol`` (halving
-    cannot help), or the step collapses below ``min_step`` (the path has a fold or divergence
-    point there).
+    fails near u = 9). Where the step collapses below ``min_step`` (a fold: no equilibrium
+    beyond, or a hard point) the path is followed by pseudo-arclength in (q, u)
+    (static_arclength.follow) through its folds until it first passes the next target, lands
+    there and goes on in u; the folds are returned with the path and each state's ``branch``
+    counts the folds before it. The states are returned in the order reached (targets
+    ascending, or descending below u_start). The model is not changed (each u is
+    ``model.at(u=...)``). Raises ComputationError if Newton fails at u_start, stalls at
+    round-off above ``tol`` (halving cannot help), or the pseudo-arclength fails too (its
+    step collapses), naming the u; TurnedBack (a ComputationError) naming the folds' u if the
+    path turns back and does not come past the target again.
     ``start_converged``: q_start is already an equilibrium at u_start (converged to tol):
     it is not solved again (targets beyond u_start only).
     """
@@ -344,43 +366,119 @@ def continuation(model: Model, targets: Sequence[float], u_step: float = D.U_STE
             raise failure(at_u, last, tol)
         q = last.q
     states, norms, rels, steps = [], [], [], 0
+    folds, branch, branch_points = [], [], []
+    before = (q, u)  # the accepted state before (q, u): their secant orients the arclength
+    h_ok = u_step  # the last step that converged
     for target in targets:
         h = min(u_step, sign * (target - u))
         while sign * (target - u) > 1e-14:
             h = min(h, sign * (target - u))
             u_new = target if sign * (target - u) - h < 1e-12 else u + sign * h
-            pred = (q + (u_new - u) * _path_tangent(at_u, q) if at_u.flow and sign * u > 0
-                    else q)
+            tangent = at_u.flow and sign * u > 0
+            pred = q + (u_new - u) * _path_tangent(at_u, q) if tangent else q
             at_new = model.at(u=u_new)
             trial = solve(at_new, pred, tol)
+            if trial.converged and tangent and _jumped(q, pred, trial.q):
+                trial = dataclasses.replace(
+                    trial, converged=False, cause="jumped",
+                    detail="it converged on another branch (the correction exceeded the "
+                           "predicted increment)")
             if not trial.converged:
                 if trial.cause == "stalled":
                     raise failure(at_new, trial, tol)
                 h *= 0.5
                 if h < min_step:
-                    raise failure(
-                        at_new, trial, tol,
-                        f" (continuing from u = {u:.6g}; the step in u was halved to {h:.1e} "
-                        "without convergence)",
-                        f"the static path has a fold or divergence point near u = {u:.6g}, "
-                        "where no nearby equilibrium is found: ask for u "
-                        f"{'above' if down else 'below'} it")
+                    arc = _through_folds(model, q, u, before, target, sign, tol, h_ok, u_step,
+                                         len(folds), progress, (at_new, trial, h))
+                    folds += [dataclasses.replace(f, q=model.full(f.q)) for f in arc.folds]
+                    branch_points += [dataclasses.replace(b, q=model.full(b.q))
+                                      for b in arc.branch_points]
+                    before, q, u, last = (q, u), arc.q, arc.u, arc.landed
+                    at_u, steps, h = model.at(u=u), steps + arc.steps, min(u_step, arc.ds)
                 continue
-            q, u, steps, last, at_u = trial.q, u_new, steps + 1, trial, at_new
-            h = min(u_step, 2.0 * h)
+            before, q, u, steps, last, at_u = (q, u), trial.q, u_new, steps + 1, trial, at_new
+            h_ok, h = h, min(u_step, 2.0 * h)
             if progress is not None:
                 progress(u)
         states.append(model.full(q))
         norms.append(last.residual)
         rels.append(last.relative)
+        branch.append(len(folds))
     return StaticPath(targets, np.array(states).reshape(len(states), -1), np.array(norms), steps,
-                      np.array(rels))
+                      np.array(rels), tuple(folds), np.array(branch, dtype=int),
+                      tuple(branch_points))
+
+
+def _jumped(q: np.ndarray, pred: np.ndarray, found: np.ndarray) -> bool:
+    """The Newton correction exceeds JUMP_RATIO times the predicted increment (max norms)."""
+    return float(np.abs(found - pred).max()) > JUMP_RATIO * float(np.abs(pred - q).max())
+
+
+class _ModelPath:
+    """A Model as a static_arclength.Problem: R(q, u) of eq. (7) on the free coordinates,
+    K = K_u + K_T of eq. (9), dR/du, and the force scale s of the module docstring."""
+
+    def __init__(self, model: Model) -> None:
+        self.model, self.n = model, model.n_free
+        self._u, self._at = math.nan, model
+
+    def _model(self, u: float) -> Model:
+        if u != self._u:  # u = 0 exactly: still the flow kernels (dR/du), its terms vanish
+            self._u, self._at = u, self.model.at(u=u if u != 0.0 else 1e-300)
+        return self._at
+
+    def residual(self, q: np.ndarray, u: float) -> np.ndarray:
+        return self._model(u).static_residual(q)
+
+    def jacobians(self, q: np.ndarray, u: float) -> tuple[np.ndarray, np.ndarray, float]:
+        at = self._model(u)
+        K, scale = tangent_and_scale(at, q)
+        return K, at.static_du(q), scale
+
+    def size(self, q: np.ndarray) -> float:
+        return _size(self.model, q)
+
+
+def _through_folds(model: Model, q: np.ndarray, u: float, before: tuple[np.ndarray, float],
+                   target: float, sign: float, tol: float, ds: float, u_step: float,
+                   passed: int, progress: Callable[[float], None] | None,
+                   collapse: tuple[Model, NewtonResult, float]) -> arclength.Arc:
+    """static_arclength.follow from the equilibrium (q, u) where the natural step collapsed
+    (``collapse``: the model, result and step of the failed solve) to ``target``."""
+
+    def land(guess: np.ndarray, u_target: float) -> tuple[np.ndarray, NewtonResult] | None:
+        result = solve(model.at(u=u_target), guess, tol)
+        return (result.q, result) if result.converged else None
+
+    secant = np.append(q - before[0], u - before[1])
+    if not sign * secant[-1] > 0:  # collapsed at the first step: along u
+        secant = np.append(np.zeros(model.n_free), sign)
+    mirror = 0.0 if model.static_even_in_u and sign * u > 0 else None
+    try:
+        return arclength.follow(_ModelPath(model), q, u, secant, target, land, tol=tol, ds=ds,
+                                ds_max=u_step, fold_index=passed, mirror_at=mirror,
+                                progress=progress)
+    except TurnedBack as err:
+        first = err.folds[0].u if err.folds else u
+        raise TurnedBack(
+            f"{err}; ask for u {'above' if sign < 0 else 'below'} {first:.6g} (the first "
+            "fold), or, if the fold is an artefact of the mesh (numerics.error_estimate = true "
+            "finds whether a refined mesh has it), more elements in geometry.segments",
+            err.folds) from None
+    except ComputationError as err:
+        at_new, trial, h = collapse
+        natural = failure(at_new, trial, tol, f" (continuing from u = {u:.6g}; the step in u "
+                          f"was halved to {h:.1e} without convergence)",
+                          f"no equilibrium was found near u = {u:.6g} by steps in u")
+        raise ComputationError(f"{natural}; the pseudo-arclength continuation from there "
+                               f"failed too: {err}") from None
 
 
 def path(model: Model, us: Sequence[float], u_step: float = D.U_STEP,
          tol: float = D.NEWTON_TOL,
          progress: Callable[[float], None] | None = None) -> StaticPath:
-    """Static equilibria at ``us``, rows in that order (StaticPath with ``u`` = ``us``).
+    """Static equilibria at ``us``, rows in that order (StaticPath with ``u`` = ``us``;
+    through folds as ``continuation``: ``folds`` in path order, ``branch`` per row).
 
     Where the static residual is even in u (``Model.static_even_in_u``, a property the
     derivation generates: the flow's static terms go with u^2 in the paper's model) the
@@ -396,15 +494,18 @@ def path(model: Model, us: Sequence[float], u_step: float = D.U_STEP,
         branches = [(np.flatnonzero(up), us[up]), (np.flatnonzero(~up), us[~up])]
     q = np.empty((us.size, model.pipe.n_coords))
     residual, relative = np.empty(us.size), np.empty(us.size)
-    steps = 0
+    branch = np.zeros(us.size, dtype=int)
+    steps, folds, branch_points = 0, (), ()
     for rows, targets in branches:
         if not rows.size:
             continue
         order = rows[np.argsort(np.abs(targets), kind="stable")]  # the order reached from 0
         found = continuation(model, targets, u_step=u_step, tol=tol, progress=progress)
         q[order], residual[order], relative[order] = found.q, found.residual, found.relative
-        steps += found.steps
-    return StaticPath(us, q, residual, steps, relative)
+        branch[order] = found.branch
+        steps, folds = steps + found.steps, folds + found.folds
+        branch_points += found.branch_points
+    return StaticPath(us, q, residual, steps, relative, folds, branch, branch_points)
 
 
 def equilibrium(model: Model, u: float = 0.0, u_step: float = D.U_STEP,
