@@ -20,9 +20,10 @@ then polished by one more correction (a point's error must stay below the small 
 sharp fold: its tangent is that sensitive). Its steps are damped by the natural monotonicity
 test, as statics.solve's (at Pi0 = 1e8 the full step overshoots along the stiff axis). A step
 is accepted when the corrector converges in at most CORRECTOR_ITERATIONS iterations, stays
-within REACH ds of the predictor and the tangent turns by at most MAX_TURN; otherwise ds is
-halved (which keeps the path from jumping between nearby branches at a sharp fold), and it
-grows by 1.5 (to ds_max) after an easy step.
+within REACH ds of the predictor (beyond the base point's own error) and the tangent turns
+by at most MAX_TURN; otherwise ds is halved (which keeps the path from jumping to a nearby
+branch at a sharp fold), and it grows by 1.5 (to ds_max) after an easy step. A feature of
+the path narrower than REACH ds can still be stepped over, as by any continuation.
 
 Events between two accepted points k, k+1:
 
@@ -57,7 +58,7 @@ from .errors import ComputationError
 #: Largest angle (rad, in the scaled norm) between the tangents of consecutive points.
 MAX_TURN = 0.1
 #: Largest distance (scaled norm, relative to ds) of a corrector from its predictor.
-REACH = 0.5
+REACH = 0.2
 #: Corrector iterations allowed per arclength step.
 CORRECTOR_ITERATIONS = 8
 #: Arclength steps per ``follow`` before it gives up (the 12-element L-pipe at Pi0 = 1e8
@@ -331,8 +332,9 @@ def follow(problem: Problem, q: np.ndarray, u: float, previous: np.ndarray, targ
                 f"the static path, followed by pseudo-arclength from u = {u:.6g} through "
                 f"{len(arc.folds)} folds ({_fold_list(arc.folds[:4])}"
                 f"{', ...' if len(arc.folds) > 4 else ''}), has not passed u = {target:.6g} in "
-                f"{MAX_STEPS} steps (it is at u = {point.u:.6g}, heading to {heading} u): a "
-                "path folding this often is usually the mesh's; check it on a refined mesh")
+                f"{MAX_STEPS} steps (it is at u = {point.u:.6g}, heading to {heading} u)"
+                f"{_crossings(arc)}: a path folding this often is usually the mesh's; check it "
+                "on a refined mesh")
         found = _correct(problem, point, ds, tol, w, polish=1, reach=REACH)
         turn = (math.acos(min(1.0, max(-1.0, w * float(found[0].t[:n] @ point.t[:n])
                                         + float(found[0].t[n] * point.t[n]))))
@@ -370,7 +372,7 @@ def follow(problem: Problem, q: np.ndarray, u: float, previous: np.ndarray, targ
         point = new
         if progress is not None:
             progress(point.u)
-        if iterations <= 4 and turn <= 0.5 * MAX_TURN:  # the polish included
+        if iterations <= 6 and turn <= 0.5 * MAX_TURN:  # the polish included
             ds = min(1.5 * ds, ds_max)
 
 
@@ -383,7 +385,15 @@ def _turned_back(arc: Arc, target: float, how: str) -> TurnedBack:
     where = (f"turns back at the fold{'s' * (len(arc.folds) > 1)} {_fold_list(arc.folds)} and "
              if arc.folds else "")
     return TurnedBack(f"the static path {where}{how}: the equilibria at u = {target:.6g} do "
-                      "not exist on this branch", arc.folds)
+                      f"not exist on this branch{_crossings(arc)}", arc.folds)
+
+
+def _crossings(arc: Arc) -> str:
+    if not arc.branch_points:
+        return ""
+    where = ", ".join(f"[{b.u_low:.6g}, {b.u_high:.6g}]" for b in arc.branch_points)
+    return (f" (it passed branch points, bifurcations, at u in {where}: the other branches "
+            "through them were not followed)")
 
 
 def _collapsed(arc: Arc, point: _Point, why: str = "") -> ComputationError:

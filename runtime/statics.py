@@ -460,10 +460,11 @@ def _through_folds(model: Model, q: np.ndarray, u: float, before: tuple[np.ndarr
                                 progress=progress)
     except TurnedBack as err:
         first = err.folds[0].u if err.folds else u
+        element = f"{_singular_fix(model, u)}; else " if model.gauss_points < 3 else ""
         raise TurnedBack(
-            f"{err}; ask for u {'above' if sign < 0 else 'below'} {first:.6g} (the first "
-            "fold), or, if the fold is an artefact of the mesh (numerics.error_estimate = true "
-            "finds whether a refined mesh has it), more elements in geometry.segments",
+            f"{err}; {element}ask for u {'above' if sign < 0 else 'below'} {first:.6g} (the "
+            "first fold), or, if the fold is an artefact of the mesh (numerics.error_estimate = "
+            "true finds whether a refined mesh has it), more elements in geometry.segments",
             err.folds) from None
     except ComputationError as err:
         at_new, trial, h = collapse
