@@ -30,8 +30,8 @@ def run(scene: Scene, model: Model, analysis: StaticAnalysis, outdir: Path,
 
     Summary: ``u`` (as given), ``tip_displacement`` [[dX, dY], ...] from the reference tip,
     ``branch`` (folds passed before each u), ``folds`` and ``branch_points`` (``_folds``), the
-    achieved Newton residual (``newton_summary``; arrays ``residual``, ``relative`` per u)
-    and ``error`` (``_static_error``).
+    achieved Newton residual (``newton_summary``; arrays ``residual``, ``relative`` and
+    ``branch`` per u) and ``error`` (``_static_error``).
     """
     us = list(analysis.u)
     num = scene.numerics
@@ -52,7 +52,7 @@ def run(scene: Scene, model: Model, analysis: StaticAnalysis, outdir: Path,
                                 float(path.relative.max(initial=0.0)), num.newton_tol)}
     summary["error"] = _static_error(scene, model, us, path)
     arrays = {"u": np.array(us, dtype=float), "q": q, "tip_displacement": tip,
-              "residual": path.residual, "relative": path.relative}
+              "residual": path.residual, "relative": path.relative, "branch": path.branch}
     return summary, arrays, pngs
 
 
