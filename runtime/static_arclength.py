@@ -132,6 +132,8 @@ class Arc:
         landed: what ``land`` returned for it (a statics.NewtonResult for a Model).
         folds, branch_points: events on the way, in path order.
         steps: arclength steps accepted. ds: the last step (scaled norm).
+        behind: (q, u) of the path point before the landing, on the same stretch of path
+            (its secant to the landing orients a continuation from there).
     """
 
     q: np.ndarray
@@ -141,6 +143,7 @@ class Arc:
     branch_points: list[BranchPoint] = field(default_factory=list)
     steps: int = 0
     ds: float = 0.0
+    behind: tuple[np.ndarray, float] | None = None
 
 
 @dataclass
@@ -358,6 +361,7 @@ def follow(problem: Problem, q: np.ndarray, u: float, previous: np.ndarray, targ
                                      "from the path's points around it")
                 continue
             arc.q, arc.u, arc.landed, done = landed[0], float(target), landed[1], True
+            arc.behind = (point.q, point.u)
         arc.folds += folds
         if new.det_sign != point.det_sign:
             arc.branch_points.append(BranchPoint(point.u, new.u, new.q.copy()))

@@ -393,7 +393,7 @@ def continuation(model: Model, targets: Sequence[float], u_step: float = D.U_STE
                     folds += [dataclasses.replace(f, q=model.full(f.q)) for f in arc.folds]
                     branch_points += [dataclasses.replace(b, q=model.full(b.q))
                                       for b in arc.branch_points]
-                    before, q, u, last = (q, u), arc.q, arc.u, arc.landed
+                    before, q, u, last = arc.behind, arc.q, arc.u, arc.landed
                     at_u, steps, h = model.at(u=u), steps + arc.steps, min(u_step, arc.ds)
                 continue
             before, q, u, steps, last, at_u = (q, u), trial.q, u_new, steps + 1, trial, at_new
