@@ -111,7 +111,8 @@ def test_implausible_physical_values_are_warned_naming_the_keys(tmp_path, capsys
     code, _, warned = run_cli(E=2.1e11, d_outer=0.1, d_inner=0.09)
     assert code == 0 and warned == []
     code, err, warned = run_cli(E=210.0, d_outer=0.1, d_inner=0.09)
-    assert code == 1 and "Newton did not converge" in err  # the modes at u = 1340
+    # the statics to u = 1340 for the modes: the path folds near u = 26 and returns to u = 0
+    assert code == 1 and "the static path turns back at the folds u = 26." in err
     assert len(warned) == 1 and "physical.E = 210 Pa" in warned[0]
     assert "physical.U = 10 m/s" in warned[0] and f"warning: {warned[0]}" in err
     code, _, warned = run_cli(E=2.1e11, d_outer=100.0, d_inner=90.0)
