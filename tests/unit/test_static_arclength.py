@@ -21,14 +21,17 @@ class Algebraic:
         self.n, self._r, self._k, self._du = n, residual, jacobian, du
 
     def residual(self, q, u):
+        """R(q, u)."""
         return np.asarray(self._r(q, u), dtype=float)
 
     def jacobians(self, q, u):
+        """dR/dq, dR/du and the force scale."""
         K = np.asarray(self._k(q, u), dtype=float)
         return K, np.asarray(self._du(q, u), dtype=float), max(
             1.0, float((np.abs(K) @ np.abs(q)).max()) + abs(u))
 
     def size(self, q):
+        """The size of q for the correction test."""
         return max(1.0, float(np.abs(q).max()))
 
 
