@@ -101,13 +101,13 @@ CYCLE_U_STOP = 8.0
 CYCLE_DS = 1.0
 CYCLE_MAX_POINTS = 30
 CYCLE_EPS = (0.2, 0.4, 0.6)
+#: ... and the forced branch in omega: at most 200 points, from the equilibrium at rest.
+FORCED_MAX_POINTS = 200
+FORCED_TRANSIENT = 0.0
 #: Newton tolerance of every point of a continuation (relative residual of the RK4 period
 #: map; numerics.newton_tol is the statics'): the limit cycles' and the forced branch's.
 CYCLE_TOL = 1e-8
 FORCED_TOL = 1e-9
-#: ... and the forced branch in omega: at most 200 points, from the equilibrium at rest.
-FORCED_MAX_POINTS = 200
-FORCED_TRANSIENT = 0.0
 
 # --------------------------------------------------------------------------- no scene key
 
