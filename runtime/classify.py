@@ -42,6 +42,7 @@ if TYPE_CHECKING:
 
 LINE_TOL = 0.1  # a line is a multiple of a base within this fraction of the resolution
 LATTICE_ORDER = 6  # the largest |m| + |n| of a line m f1 + n f2 of a 2-torus' spectrum
+LATTICE_CHANCE = 0.05  # the largest chance of an accidental fit for which a lattice counts
 LATTICE_LINES = 8  # the lines tested for a lattice: the strongest (weaker ones beside a strong
 #                   line come out shifted by its leakage, 0.1-0.2 resolutions at fig. 13)
 RENORMS = 12  # the fewest re-orthonormalisations that leave 10 batch means after the first
@@ -99,16 +100,22 @@ def lattice(lines: list[tuple[float, float]], base: float, resolution: float,
     the spectrum of a 2-torus (quasi-periodic motion), recognised without the exponent.
 
     f1 = ``base`` (the forcing frequency, or the lowest line unforced); f2 is tried from each
-    line c off the harmonics of f1 as (c - m0 f1) / n0 (|m0| + n0 <= order), then fitted by
-    least squares over every line's combination (m, n), |m| + |n| <= order, the nearest.
+    line c off the harmonics of f1 as |c - m0 f1| (the line itself, or a first-order
+    sideband of f1: f2 is seen in the spectrum, not inferred from a higher combination,
+    which would fit a few lines by chance), then fitted by least squares over every line's
+    combination (m, n), |m| + |n| <= order, the nearest.
     It fits when every line lies within LINE_TOL resolutions of |m f1 + n f2|, at least one
     line needs f2, and f2 / f1 is no ratio p / q with q <= max_den within that tolerance
     (then the lines would be commensurate: a periodic motion). Among fits, the one of least
-    order, then least residual.
+    order, then least residual. It counts only when an accidental fit is unlikely: the
+    chance that the lines beyond f1 and f2's own line land on the lattice by accident, over
+    every f2 tried, is at most LATTICE_CHANCE (two lines alone, or three in a coarse record,
+    fit anything: the exponent must decide there).
 
     Returns:
         None, or {"bases": [f1, f2], "combinations": [[m, n] per line], "order",
-        "residual": the largest |f - |m f1 + n f2|| in resolutions}.
+        "residual": the largest |f - |m f1 + n f2|| in resolutions, "chance" of an
+        accidental fit}.
     """
     tol = LINE_TOL * resolution
     freqs = np.array([f for f, _ in lines], float)
@@ -120,10 +127,8 @@ def lattice(lines: list[tuple[float, float]], base: float, resolution: float,
     for c in freqs:
         if _near_multiple(c, base, tol):
             continue
-        for m0, n0 in combos:
-            if n0 == 0:
-                continue
-            f2 = (c - m0 * base) / n0
+        for m0 in range(-order + 1, order):
+            f2 = abs(c - m0 * base)
             key = round(f2 / tol)
             if f2 <= tol or key in tried:
                 continue
@@ -134,7 +139,19 @@ def lattice(lines: list[tuple[float, float]], base: float, resolution: float,
             if fit is not None and (best is None or (fit["order"], fit["residual"])
                                     < (best["order"], best["residual"])):
                 best = fit
-    return best
+    if best is None:
+        return None
+    # the chance that the lines fit by accident: each line beyond f1's harmonics and the
+    # one f2 was read from lands within tol of one of the lattice's points below the top line
+    # with probability p = 2 tol (points) / top; over every f2 tried
+    f1, f2 = best["bases"]
+    top = float(freqs.max()) + tol
+    points = {round(abs(m * f1 + n * f2) / tol) for m, n in combos
+              if 0 < abs(m * f1 + n * f2) <= top}
+    p = min(1.0, 2 * tol * len(points) / top)
+    checked = sum(1 for m, n in best["combinations"] if n != 0) - 1
+    best["chance"] = float(len(tried) * p ** max(checked, 0))
+    return best if best["chance"] <= LATTICE_CHANCE else None
 
 
 def _lattice_fit(freqs: np.ndarray, f1: float, f2: float, combos, tol: float) -> dict | None:

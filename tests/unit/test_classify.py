@@ -54,9 +54,8 @@ def test_every_class_from_synthetic_evidence():
     assert v["class"] == "chaotic"
     v = classify(qp[strobe], qp, DT, OMEGA, NEGATIVE)
     assert v["class"] == "unresolved" and "longer transient" in v["reason"]
-    v = classify(qp[strobe], qp, DT, OMEGA, None)  # two incommensurate lines: a torus
-    assert v["class"] == "quasi-periodic" and "without the exponent" in v["reason"]
-    assert v["spectrum"]["lattice"]["combinations"] == [[1, 0], [0, 1]]
+    v = classify(qp[strobe], qp, DT, OMEGA, None)  # two lines alone: no lattice evidence
+    assert v["class"] == "unresolved" and "Lyapunov" in v["reason"]
     v = classify(p1[strobe], p1, DT, OMEGA, POSITIVE)
     assert v["class"] == "unresolved" and "transient chaos" in v["reason"]
     rest = np.full(T.size, 0.2)
