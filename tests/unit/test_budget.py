@@ -182,10 +182,13 @@ def test_tolerance_runs_and_error_estimates_are_costed(tmp_path):
     q = analyses.common.equilibrium(scene, model, 8.0, None)[model.free]
     model = model.at(u=8.0)
     y0 = dynamics.start_state(model, q, (0.0, 1e-3))
-    t0 = time.process_time()
-    dynamics.simulate(model, y0, 50.0, Options(method="genalpha", tolerance=1e-3,
-                                               record_from=30.0, estimate=True))
-    measured = time.process_time() - t0
+    runs = []  # the least of three: one run's process time swings by half on a busy machine
+    for _ in range(3):
+        t0 = time.process_time()
+        dynamics.simulate(model, y0, 50.0, Options(method="genalpha", tolerance=1e-3,
+                                                   record_from=30.0, estimate=True))
+        runs.append(time.process_time() - t0)
+    measured = min(runs)
     estimated = cost.seconds - 2 * budget.T_PLOT
     assert measured / 3 < estimated < 3 * measured, (estimated, measured)
     tight = replace(scene, numerics=replace(scene.numerics, tolerance=1e-6))
