@@ -101,6 +101,21 @@ def option(table: str, key: str, value: object, field: str | None = None) -> obj
     return value
 
 
+def cycle_amplitudes(eps) -> tuple[float, ...]:
+    """The first limit cycles' amplitudes (analysis.continuation.eps): at least two, > 0 and
+    increasing (the branch's secant starts from the first two; each cycle from the one
+    before it, scaled up)."""
+    eps = tuple(eps)
+    if len(eps) >= 2 and any(b <= a for a, b in zip(eps, eps[1:])):
+        raise InputError("eps", f"must increase, got {list(eps)} (each first cycle starts from "
+                         "the one before it, scaled up)", f"give increasing amplitudes, e.g. "
+                         f"eps = {list(D.CYCLE_EPS)}")
+    if len(eps) < 2 or any(not e > 0 for e in eps):
+        raise InputError("eps", f"needs at least two amplitudes > 0, got {list(eps)}",
+                         f"give e.g. eps = {list(D.CYCLE_EPS)}")
+    return eps
+
+
 def finite_array(field: str, values, size: int | None = None):
     """``values`` as a float array, refused (naming ``field``) if not finite or not ``size``."""
     a = np.asarray(values, dtype=float)

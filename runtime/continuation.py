@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import checks
 from . import defaults as D
 from .dynamics import simulate
 from .errors import ComputationError, InputError, param
@@ -154,10 +155,7 @@ def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
     RK4 step at the Hopf equilibrium, fixed along the branch. The branch is followed upwards
     in u: a ``u_stop`` not above u_cr is refused (InputError naming ``u_stop``).
     """
-    if len(eps) < 2 or any(not e > 0 for e in eps) or any(b <= a for a, b in zip(eps, eps[1:])):
-        raise InputError("eps", f"needs at least two increasing amplitudes > 0, got {list(eps)} "
-                         "(the branch's secant starts from the first two cycles)",
-                         f"give e.g. eps = {list(D.CYCLE_EPS)}")
+    eps = checks.cycle_amplitudes(eps)
     if not u_stop > u_cr:
         raise InputError("u_stop", f"{u_stop:g} is not above the Hopf point u_cr = {u_cr:.6g}, "
                          "where the limit cycle's branch starts and from which it is followed "

@@ -16,6 +16,7 @@ from typing import Any
 
 import tomllib
 
+from . import checks
 from . import defaults as D
 from .defaults import Numerics
 from .errors import InputError
@@ -379,13 +380,10 @@ def _continuation(t: _Table, ctx: dict) -> ContinuationAnalysis:
                       "to continue the forced response")
     u_max = t.get("u_max", when=when)
     eps = t.get("eps", when=when)
-    if len(eps) >= 2 and any(b <= a for a, b in zip(eps, eps[1:])):
-        raise t.error("eps", f"must increase, got {list(eps)} (each first cycle starts from the "
-                      "one before it, scaled up)", f"give increasing amplitudes, e.g. "
-                      f"eps = {list(D.CYCLE_EPS)}")
-    if len(eps) < 2 or any(not e > 0 for e in eps):
-        raise t.error("eps", f"needs at least two amplitudes > 0, got {list(eps)}",
-                      f"give e.g. eps = {list(D.CYCLE_EPS)}")
+    try:  # the rule continuation.limit_cycle_branch checks too
+        checks.cycle_amplitudes(eps)
+    except InputError as err:
+        raise t.wrap(err) from None
     return ContinuationAnalysis(u_max=u_max, u_stop=t.get("u_stop", when=when),
                                 ds=t.get("ds", when=when),
                                 max_points=t.get("max_points", when=when, ge=len(eps)),

@@ -4,16 +4,14 @@
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass
 
+from . import checks
 from .errors import InputError
 
 
 def _real(value: object, field: str) -> float:
-    if not isinstance(value, numbers.Real) or isinstance(value, bool) or not math.isfinite(value):
-        raise InputError(field, f"must be a finite number, got {value!r}", "give a number")
-    return float(value)
+    return checks.number(field, value)  # the one validator of numbers
 
 
 @dataclass(frozen=True)
