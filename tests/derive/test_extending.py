@@ -2,9 +2,11 @@
 """The worked examples of docs/extending.md: an elastic foundation (a potential term) and a
 viscous foundation (a non-potential one), each added in derive/ only.
 
-The patch printed in docs/extending.md is applied to a copy of the repository in a temporary
-folder, generated/ is regenerated there and that copy is built into its own folder (offline,
-without build isolation) and run in a subprocess; the shared build is never touched. The
+Each patch printed in docs/extending.md must apply to the shipped tree; both are applied to
+one copy of the repository in a temporary folder (the second merged onto the first, as two
+contributors' changes would be), generated/ is regenerated there and that copy is built into
+its own folder (offline, without build isolation) and run in a subprocess; the shared build
+is never touched. One build for both terms halves the test's time and shows they compose. The
 change must stay inside derive/ and generated/, and the foundation, potential kf |r - r0|^2/2
 per unit reference length, must act in statics, eigen analysis and both integrators as its
 energy says: its stiffness is kf times the mass matrix (the same integral over ds0), so at
@@ -12,11 +14,11 @@ u = 0 every squared frequency moves by exactly kf. The viscous foundation, dissi
 cf |v|^2/2, has the damping matrix cf M: every mode decays at cf/2, w = sqrt(w0^2 - cf^2/4) +
 i cf/2, in the eigen analysis and in both integrators.
 
-A model change keeps the suite green: on each patched build the kernel, lambdify and ABI
+A model change keeps the suite green: on the patched build the kernel, lambdify and ABI
 tests of the patched copy run unchanged (they find kernels by role and parameters by name),
 and a scene with every analysis kind (static, modes, stability, response, bifurcation,
-continuation; small settings) runs with the new term on and off; off, it gives the shipped
-build's numbers.
+continuation; small settings) runs with both terms off, giving the shipped build's numbers,
+and with each one on.
 """
 
 from __future__ import annotations
@@ -216,13 +218,16 @@ def smoke_figures(scene_text: str) -> dict[str, list]:
     return out
 
 
-# Run by a patched build: the smoke scene with the new term off (its default) and on.
+# Run by the patched build: the smoke scene with the new terms off (their defaults), then
+# each one on alone.
 SMOKE_PROBE = inspect.getsource(smoke_figures) + r"""
 import json, sys
 import ancfpipe
-scene, name, value = sys.argv[1], sys.argv[2], float(sys.argv[3])
-print(json.dumps({"module": ancfpipe.__file__, "off": smoke_figures(scene.replace("TERM", "")),
-                  "on": smoke_figures(scene.replace("TERM", f"{name} = {value!r}"))}))
+scene, terms = sys.argv[1], sys.argv[2:]  # name value name value ...
+out = {"module": ancfpipe.__file__, "off": smoke_figures(scene.replace("TERM", ""))}
+for name, value in zip(terms[::2], terms[1::2]):
+    out[name] = smoke_figures(scene.replace("TERM", f"{name} = {float(value)!r}"))
+print(json.dumps(out))
 """
 # The tests the patched copy runs on its own build, unchanged.
 PATCHED_TESTS = ("tests/unit/test_kernels.py", "tests/derive/test_lambdify.py",
@@ -278,9 +283,29 @@ def shipped_base(copy: Path, tmp: Path) -> bool:
     return reverted
 
 
-def build_patched(tmp_path_factory, block: int, probe: str, arg: float) -> dict:
-    """Patch a copy with the ``block``-th diff, regenerate, build it apart and run ``probe``
-    there: the probe's figures, the files the patch names, and the files that changed."""
+def union_merge(copy: Path, tmp: Path, block: int) -> None:
+    """Apply the ``block``-th diff on top of the change already in ``copy``: the diff is
+    applied to a pristine copy of the files it names and the result merged into ``copy`` by
+    a three-way merge that keeps both sides' lines (``git merge-file --union``; the examples
+    insert at the same places, each written against the shipped tree)."""
+    base, theirs = tmp / f"base{block}", tmp / f"theirs{block}"
+    patch = tmp / f"term{block}.patch"
+    patch.write_text(patch_text(block), encoding="utf-8")
+    for f in re.findall(r"^\+\+\+ b/(\S+)", patch_text(block), re.M):
+        for root in (base, theirs):
+            (root / f).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(tmp / "pristine" / f, root / f)
+    run(["git", "apply", "--verbose", str(patch)], theirs)
+    for f in re.findall(r"^\+\+\+ b/(\S+)", patch_text(block), re.M):
+        run(["git", "merge-file", "--union", str(copy / f), str(base / f), str(theirs / f)], copy)
+
+
+@pytest.fixture(scope="module")
+def patched(tmp_path_factory) -> dict:
+    """Both examples applied to one copy, regenerated, built apart and probed: each probe's
+    figures, the files the patches name, and the files that changed. One build for both
+    keeps the suite's time down and shows the two terms compose (each diff alone must also
+    apply to the shipped tree: checked here)."""
     pytest.importorskip("sympy")
     pytest.importorskip("Cython")
     if shutil.which("git") is None or shutil.which("gcc") is None:
@@ -294,29 +319,38 @@ def build_patched(tmp_path_factory, block: int, probe: str, arg: float) -> dict:
     if shipped_base(copy, tmp):  # the tree carries an example already: start from without
         run([sys.executable, "-m", "derive", "-o", "generated"], copy)
     before = digests(copy, files)
-    (tmp / "term.patch").write_text(patch_text(block), encoding="utf-8")
-    run(["git", "apply", "--verbose", str(tmp / "term.patch")], copy)
+    for f in ("derive/energies.py", "derive/params.py"):
+        (tmp / "pristine" / f).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(copy / f, tmp / "pristine" / f)
+    for block in (0, 1):  # each example alone applies to the shipped tree, as the doc says
+        (tmp / f"alone{block}.patch").write_text(patch_text(block), encoding="utf-8")
+        run(["git", "apply", "--check", str(tmp / f"alone{block}.patch")], copy)
+    run(["git", "apply", "--verbose", str(tmp / "alone0.patch")], copy)
+    union_merge(copy, tmp, 1)
     run([sys.executable, "-m", "derive", "-o", "generated"], copy)
     after = digests(copy, files)
     run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation",
          "--no-index", "--target", str(site), str(copy)], copy)
-    figures = json.loads(run([sys.executable, "-c", probe, str(arg)], tmp,
-                             PYTHONPATH=str(site)))
-    return {"probe": figures, "patched": re.findall(r"^\+\+\+ b/(\S+)", patch_text(block), re.M),
-            "changed": sorted(f for f in files if before.get(f) != after.get(f)),
-            "copy": copy, "site": site, "parameter": figures["parameters"][-1], "value": arg}
+    probes = {name: json.loads(run([sys.executable, "-c", probe, str(arg)], tmp,
+                                   PYTHONPATH=str(site)))
+              for name, probe, arg in (("extended", PROBE, KF), ("damped", DAMPED_PROBE, CF))}
+    return {"probes": probes, "copy": copy, "site": site,
+            "patched": [re.findall(r"^\+\+\+ b/(\S+)", patch_text(b), re.M) for b in (0, 1)],
+            "changed": sorted(f for f in files if before.get(f) != after.get(f))}
 
 
 @pytest.fixture(scope="module")
-def extended(tmp_path_factory) -> dict:
-    """The elastic foundation applied, built and probed."""
-    return build_patched(tmp_path_factory, 0, PROBE, KF)
+def extended(patched) -> dict:
+    """The elastic foundation's figures (the viscous one at its default, cf = 0)."""
+    return {"probe": patched["probes"]["extended"], "patched": patched["patched"][0],
+            "changed": patched["changed"], "parameter": "kf", "value": KF}
 
 
 @pytest.fixture(scope="module")
-def damped(tmp_path_factory) -> dict:
-    """The viscous foundation applied, built and probed."""
-    return build_patched(tmp_path_factory, 1, DAMPED_PROBE, CF)
+def damped(patched) -> dict:
+    """The viscous foundation's figures (the elastic one at its default, kf = 0)."""
+    return {"probe": patched["probes"]["damped"], "patched": patched["patched"][1],
+            "changed": patched["changed"], "parameter": "cf", "value": CF}
 
 
 def test_the_change_is_in_derive_and_generated_only(extended):
@@ -328,7 +362,7 @@ def test_the_change_is_in_derive_and_generated_only(extended):
     assert "generated/ancfpipe_kernels.h" in extended["changed"]
     probe = extended["probe"]
     assert str(REPO) not in probe["module"]  # the patched build, not the shared one
-    assert probe["parameters"][-1] == "kf"
+    assert probe["parameters"][-2:] == ["kf", "cf"]  # appended, in the examples' order
 
 
 @pytest.mark.parametrize("case", ["straight", "l_pipe"])
@@ -376,7 +410,7 @@ def test_the_dissipation_is_in_derive_and_generated_only(damped):
     outside = [f for f in damped["changed"] if not f.startswith(("derive/", "generated/"))]
     assert outside == [], outside
     assert str(REPO) not in damped["probe"]["module"]
-    assert damped["probe"]["parameters"][-1] == "cf"
+    assert damped["probe"]["parameters"][-2:] == ["kf", "cf"]
 
 
 @pytest.mark.parametrize("case", ["straight", "l_pipe"])
@@ -401,39 +435,50 @@ def shipped_smoke() -> dict[str, list]:
     return smoke_figures(SMOKE_SCENE.replace("TERM", ""))
 
 
-@pytest.mark.parametrize("example", ["extended", "damped"])
-def test_patched_build_passes_the_kernel_lambdify_and_abi_tests(example, request):
+def test_patched_build_passes_the_kernel_lambdify_and_abi_tests(patched):
     """The patched copy's own kernel, lambdify and ABI tests, unchanged, on its build: they
-    bind parameters by name and find kernels by role, so the new slot and the new term
+    bind parameters by name and find kernels by role, so the new slots and the new terms
     change none of them (the ABI test checks the build is the copy's: its derive hash)."""
-    build = request.getfixturevalue(example)
     out = run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *PATCHED_TESTS],
-              build["copy"], PYTHONPATH=str(build["site"]))
+              patched["copy"], PYTHONPATH=str(patched["site"]))
     summary = out.strip().splitlines()[-1]
     assert re.search(r"\d+ passed", summary) and not re.search(r"failed|error", summary), out
 
 
-@pytest.mark.parametrize("example", ["extended", "damped"])
-def test_patched_build_runs_every_analysis_kind(example, request, shipped_smoke):
+@pytest.fixture(scope="module")
+def smoke(patched) -> dict:
+    """The smoke scene on the patched build: both terms off, then each one on."""
+    return json.loads(run([sys.executable, "-c", SMOKE_PROBE, SMOKE_SCENE, "kf", str(KF), "cf",
+                           str(CF)], patched["copy"].parent, PYTHONPATH=str(patched["site"])))
+
+
+def test_patched_build_with_the_terms_off_is_the_shipped_one(smoke, shipped_smoke):
     """Static, modes, stability, response, bifurcation and continuation run on the patched
-    build with the new term on, where their numbers move, and off, where they are the
-    shipped build's (to roundoff and the solvers' tolerances: the regenerated C evaluates
-    the same sums in another order; measured 2e-10 at most); a dissipation leaves the statics
-    as they were."""
-    build = request.getfixturevalue(example)
-    probe = json.loads(run([sys.executable, "-c", SMOKE_PROBE, SMOKE_SCENE, build["parameter"],
-                            str(build["value"])], build["copy"].parent,
-                           PYTHONPATH=str(build["site"])))
-    assert str(REPO) not in probe["module"]
-    off, on = probe["off"], probe["on"]
-    assert {k.split(".")[0] for k in on} == set(ANALYSES)
+    build with both new terms off (their defaults) give the shipped build's numbers (to
+    roundoff and the solvers' tolerances: the regenerated C evaluates the same sums in
+    another order; measured 2e-10 at most)."""
+    assert str(REPO) not in smoke["module"]
+    off = smoke["off"]
+    assert {k.split(".")[0] for k in off} == set(ANALYSES)
     for key, shipped in shipped_smoke.items():
-        a, b, c = (np.asarray(x, dtype=float) for x in (shipped, off[key], on[key]))
-        assert a.shape == b.shape and np.all(np.isfinite(c)), key
+        a, b = (np.asarray(x, dtype=float) for x in (shipped, off[key]))
+        assert a.shape == b.shape, key
         np.testing.assert_allclose(b, a, rtol=1e-7, atol=1e-10 * max(1.0, np.abs(a).max()),
                                    err_msg=key)
+
+
+@pytest.mark.parametrize("example", ["extended", "damped"])
+def test_patched_build_runs_every_analysis_kind(example, request, smoke):
+    """Every analysis kind runs with the new term on, where its numbers move (finite, the
+    shape of the term-off run); a dissipation leaves the statics as they were."""
+    parameter = request.getfixturevalue(example)["parameter"]
+    off, on = smoke["off"], smoke[parameter]
+    assert {k.split(".")[0] for k in on} == set(ANALYSES)
+    for key, a in off.items():
+        a, c = np.asarray(a, dtype=float), np.asarray(on[key], dtype=float)
+        assert a.shape == c.shape and np.all(np.isfinite(c)), key
     for key in ACTS[example]:  # the term acts
         a, c = np.asarray(off[key]), np.asarray(on[key])
-        assert a.shape == c.shape and np.abs(c - a).max() > 1e-6 * np.abs(a).max(), key
+        assert np.abs(c - a).max() > 1e-6 * np.abs(a).max(), key
     if example == "damped":  # a dissipation does not load a state at rest
         np.testing.assert_allclose(on["static.q"], off["static.q"], rtol=0, atol=1e-12)
