@@ -12,6 +12,10 @@ import numpy as np
 
 #: Below this oscillation amplitude (dimensionless length) a signal is static.
 STATIC_AMPLITUDE = 1e-6
+#: Largest error of the interpolated peak of a pure tone, in bins (2 pi / (N dt)): the
+#: parabola through the log Hann spectrum, over every offset of the tone within a bin
+#: (measured 0.0160 at 0.5 bin; tests/unit/test_window_stats.py).
+PEAK_BIAS = 0.016
 
 
 def uniform_step(t: np.ndarray) -> float:
@@ -42,6 +46,11 @@ def _refined(omega: np.ndarray, level: np.ndarray, k: int) -> float:
     denom = a - 2.0 * b + c
     shift = 0.5 * (a - c) / denom if denom < 0 else 0.0
     return float(omega[k] + shift * (omega[1] - omega[0]))
+
+
+def bin_width(t: np.ndarray) -> float:
+    """The spectral bin of a uniform record t: 2 pi / (N dt), rad per unit tau."""
+    return 2.0 * np.pi / (np.asarray(t).size * uniform_step(t))
 
 
 def power_spectrum(t: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .record import tip_extremes
-from .spectra import dominant_frequency
+from .spectra import PEAK_BIAS, bin_width, dominant_frequency
 
 #: Sub-windows of a record whose extremes give window_spread's part within the record.
 SUB_WINDOWS = 8
@@ -37,6 +37,11 @@ def window_spread(t: np.ndarray, tip: np.ndarray, rate: np.ndarray,
       largest and the second largest sub-window maximum (the smallest minima likewise) for
       each extreme, the root sum square of the two X gaps for the range, and for
       dominant_omega half the difference of the spectral peaks of the record's halves.
+
+    dominant_omega's spread is at least the peak interpolation's own error, PEAK_BIAS of the
+    record's bin (2 pi / window): two windows' peaks cannot be told apart more finely (the
+    two estimates above, each of one or two gaps, gave 0.26 of the ensemble's standard
+    deviation for RK4 at the default step; docs/accuracy.md, section 2).
     """
     t, tip, rate = (np.asarray(a, dtype=float) for a in (t, tip, rate))
     edges = np.linspace(t[0], t[-1], SUB_WINDOWS + 1)
@@ -53,12 +58,15 @@ def window_spread(t: np.ndarray, tip: np.ndarray, rate: np.ndarray,
     within = {"tip_min": gap_min, "tip_max": gap_max,
               "tip_x_range": float(np.hypot(gap_max[0], gap_min[0])),
               "dominant_omega": 0.5 * abs(halves[0] - halves[1])}
+    floor = PEAK_BIAS * bin_width(t)
     usable = [r for r in runs if r]
     if len(usable) < 2:
+        within["dominant_omega"] = _at_least(within["dominant_omega"], floor)
         return {**within, "method": (
             f"spread of a chaotic window's statistics: the gaps between the two largest of "
             f"{SUB_WINDOWS} sub-window extremes (half the difference of the halves' spectral "
-            "peaks for dominant_omega)")}
+            f"peaks for dominant_omega, at least {PEAK_BIAS:g} of a spectral bin: the peak "
+            "interpolation's error)")}
     between = {}
     for k in ("tip_min", "tip_max", "dominant_omega"):
         values = np.array([np.asarray(r[k], dtype=float) for r in usable])
@@ -71,8 +79,15 @@ def window_spread(t: np.ndarray, tip: np.ndarray, rate: np.ndarray,
         both = np.sqrt(0.5 * (np.square(w) + np.square(b)))
         v = np.where(np.isfinite(b), np.where(np.isfinite(w), both, b), w)
         out[k] = float(v) if np.ndim(v) == 0 else v
+    out["dominant_omega"] = _at_least(out["dominant_omega"], floor)
     out["method"] = (f"spread of a chaotic window's statistics: root mean square of their "
                      f"standard deviation over the {len(usable)} runs made and of the gaps "
                      f"between the two largest of {SUB_WINDOWS} sub-window extremes (half "
-                     "the difference of the halves' spectral peaks for dominant_omega)")
+                     "the difference of the halves' spectral peaks for dominant_omega, at least "
+                     f"{PEAK_BIAS:g} of a spectral bin: the peak interpolation's error)")
     return out
+
+
+def _at_least(spread: float, floor: float) -> float:
+    """The spread, raised to the floor (a spread that is not finite stays as it is)."""
+    return float(max(spread, floor)) if np.isfinite(spread) else float(spread)
