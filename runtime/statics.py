@@ -472,7 +472,10 @@ def _through_folds(model: Model, q: np.ndarray, u: float, before: tuple[np.ndarr
                           f"was halved to {h:.1e} without convergence)",
                           f"no equilibrium was found near u = {u:.6g} by steps in u")
         raise ComputationError(f"{natural}; the pseudo-arclength continuation from there "
-                               f"failed too: {err}") from None
+                               f"failed too: {err}; ask for u {'above' if sign < 0 else 'below'} "
+                               f"{u:.6g} (the last equilibrium of the path), or, if the mesh is "
+                               "the cause (numerics.error_estimate = true compares a refined "
+                               "one), more elements in geometry.segments") from None
 
 
 def path(model: Model, us: Sequence[float], u_step: float = D.U_STEP,

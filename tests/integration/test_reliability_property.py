@@ -11,8 +11,8 @@ just outside a bound or not among the choices. Each scene runs as ``ancfpipe run
 
 - the command line exits 0 with a JSON summary whose every number is finite, or 2 with one
   line on stderr naming a key (the JSON error object naming it too), or 1 (a computation that
-  failed, e.g. Newton at a drawn u: one line, kind "computation"); never a traceback, never a
-  run beyond its timeout;
+  failed, e.g. Newton at a drawn u: one line, kind "computation", naming the scene key to
+  change); never a traceback, never a run beyond its timeout;
 - the library agrees: InputError where the command line exits 2, ComputationError where 1,
   and results with finite summaries where 0 (the stability arrays mark an absent u_cr by
   NaN, which the summary states in words).
@@ -26,6 +26,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 from datetime import timedelta
@@ -39,6 +40,10 @@ from ancfpipe.reduced import reduce
 from ancfpipe.results import run
 from ancfpipe.scene import parse_scene
 from cases import COARSE_L_GEOMETRY
+
+#: A scene key in a message: a table and a key (numerics.newton_tol, analysis.response.dt).
+SCENE_KEY = re.compile(r"\b(numerics|parameters|analysis|geometry|excitation|physical|"
+                       r"supports|mesh)\.\w+")
 
 hypothesis = pytest.importorskip("hypothesis")
 st = hypothesis.strategies
@@ -228,6 +233,8 @@ def test_drawn_scenes_end_right_in_the_cli_and_the_library(tmp_path_factory, dat
         if proc.returncode == 2:
             key = out["error"]["key"]
             assert key and key.split(".")[-1].split("[")[0] in err[0], (text, err[0])
+        else:  # a failed computation names the setting to change, as a scene key
+            assert SCENE_KEY.search(err[0]), (text, err[0])
     library(scene_data, proc.returncode, text)
 
 
@@ -252,7 +259,7 @@ def test_the_draws_cover_inside_and_outside(tmp_path):
     one accepted by the parser (so the property above tests both)."""
     seen = set()
 
-    @hypothesis.settings(max_examples=60, derandomize=True, database=None,
+    @hypothesis.settings(max_examples=60, derandomize=True, database=None, deadline=None,
                          suppress_health_check=list(hypothesis.HealthCheck))
     @hypothesis.given(st.data())
     def probe(data):
