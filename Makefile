@@ -6,6 +6,8 @@ STAMP  := $(VENV)/.installed
 BUILT  := $(VENV)/.built
 OUT    ?= out
 JOBS   ?= 2
+# test workers (pytest-xdist): one per core; a test file runs on one worker
+TEST_WORKERS ?= auto
 
 .DEFAULT_GOAL := help
 .PHONY: help install generate check-generated build lint test test-fast bench report l-pipe gallery clean
@@ -51,11 +53,11 @@ lint: install  ## the runtime's layers (import-linter's contract in pyproject.to
 	$(VENV)/bin/lint-imports
 	$(VENV)/bin/ruff check .
 
-test: check-generated lint  ## the full test suite (CI runs this; well under 15 min)
-	$(PY) -m pytest
+test: check-generated lint  ## the full test suite on every core (CI runs this; under 15 min)
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 test-fast: install  ## skip the slow time integrations and the derivation tests
-	$(PY) -m pytest -m "not slow and not derive"
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not slow and not derive"
 
 bench: install  ## speed ratios: kernels vs lambdify/NumPy, steps, cost against mesh size, end to end
 	$(PY) bench/bench_kernels.py
