@@ -1,7 +1,9 @@
 # SPDX-License-Identifier: MIT
-"""Reference geometry of a planar pipe: straight and arc segments meshed into ANCF elements.
+"""Reference geometry of a planar pipe: straight, arc and spline segments meshed into ANCF
+elements.
 
-The self-contact check of a chain is in geometry_contact.
+The spline through sampled points is in geometry_spline, the self-contact check of a chain in
+geometry_contact.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import numpy as np
 
 from .errors import InputError
 from .geometry_contact import _check_self_contact
+from .geometry_spline import Spline, SplineCurve
 
 #: Smallest gap between non-adjacent parts of a pipe, as a fraction of its total length; parts
 #: closer than this (or than the outer diameter, if given and larger) count as touching.
@@ -123,7 +126,7 @@ class Arc:
         return Arc(self.radius * factor, self.angle, self.elements)
 
 
-Segment = Straight | Arc
+Segment = Straight | Arc | Spline
 
 
 def _readonly(array: np.ndarray) -> np.ndarray:
@@ -139,7 +142,7 @@ class Pipe:
     Attributes:
         nodes: (n_nodes, 4) reference nodal coordinates [x, y, tx, ty] with unit tangents.
         element_length: (n_el,) exact arc length of each element.
-        curved: (n_el,) True where the element belongs to an arc.
+        curved: (n_el,) True where the element belongs to an arc or a spline.
         segment: (n_el,) index of the segment each element belongs to.
         segments: The segments the pipe was built from, in order.
     """
@@ -241,10 +244,41 @@ def _arc_points(p0: tuple[float, float], heading: float, seg: Arc, fractions):
     return xy, tangents
 
 
-def _segment_points(p0, heading, seg, fractions):
+def _segment_points(p0, heading, seg, fractions, curve: SplineCurve | None = None):
     if isinstance(seg, Straight):
         return _straight_points(p0, heading, seg, fractions)
+    if isinstance(seg, Spline):
+        return curve.at(fractions)
     return _arc_points(p0, heading, seg, fractions)
+
+
+def _place(p0: tuple[float, float], heading: float, segments: Sequence[Segment]) -> list:
+    """Each segment's (start, heading, spline curve or None, arc length), in chain order.
+
+    A spline starts with the chain's tangent there and hands on the heading of its end
+    tangent (``end_heading`` where given). Its errors are named under ``segments[i]``.
+    """
+    placed, here, head = [], p0, float(heading)
+    for i, seg in enumerate(segments):
+        curve = None
+        if isinstance(seg, Spline):
+            end_tangent = None if seg.end_heading is None else unit_vector(seg.end_heading)
+            try:
+                curve = seg.placed(here, unit_vector(head), end_tangent)
+            except InputError as err:
+                raise err.within(f"segments[{i}]") from None
+            length = curve.length
+        else:
+            length = seg.arc_length
+        placed.append((here, head, curve, length))
+        xy, tangents = _segment_points(here, head, seg, [0.0, 1.0], curve)
+        here = (float(xy[-1, 0]), float(xy[-1, 1]))
+        if isinstance(seg, Arc):
+            head += seg.angle
+        elif isinstance(seg, Spline):
+            head = (seg.end_heading if seg.end_heading is not None
+                    else math.degrees(math.atan2(tangents[-1, 1], tangents[-1, 0])))
+    return placed
 
 
 def _check_pair(value: object, field: str) -> tuple[float, float]:
@@ -259,13 +293,17 @@ def _check_pair(value: object, field: str) -> tuple[float, float]:
     return float(x), float(y)
 
 
-def _pieces(p0, heading: float, seg: Segment, h: float) -> tuple[np.ndarray, np.ndarray]:
+def _pieces(p0, heading: float, seg: Segment, h: float, curve: SplineCurve | None = None,
+            ) -> tuple[np.ndarray, np.ndarray]:
     """End points (n + 1, 2) and fractions (n + 1,) of chords sampling a segment exactly.
 
     Independent of the mesh: a straight run is cut into pieces no longer than ``h``; an arc
     also gets at least one chord per ``_ARC_PIECE_DEG`` degrees of turn, so a chord's distance
-    from the arc (its sagitta) is below min(h^2 / (8 R), 0.005 R).
+    from the arc (its sagitta) is below min(h^2 / (8 R), 0.005 R); a spline (``curve``) as
+    many that none turns by more than that at the spline's largest curvature.
     """
+    if curve is not None:
+        return curve.pieces(h, _ARC_PIECE_DEG)
     n = max(1, math.ceil(seg.arc_length / h))
     if isinstance(seg, Straight):
         fractions = np.arange(n + 1) / n
@@ -296,7 +334,8 @@ def build_pipe(
         start: Position (x, y) of the first node (length unit of the scene).
         heading: Direction of the tangent at the start, degrees counter-clockwise from +X,
             in [-MAX_HEADING, MAX_HEADING].
-        segments: Straight and Arc segments, in order from the start.
+        segments: Straight, Arc and Spline segments, in order from the start (a Spline's
+            first point is where the chain before it ends).
         end: Optional expected end position; checked to 1e-9 of the total length.
         diameter: Outer diameter of the pipe (length unit of the scene), if known.
 
@@ -305,6 +344,8 @@ def build_pipe(
 
     Raises:
         InputError: Empty chain, bad start/heading/end, a chain ending elsewhere than ``end``,
+            a spline refused by its rules (geometry_spline: its first point elsewhere than
+            the chain's end, a corner, a cusp, elements too coarse for its curvature),
             or a pipe that crosses or touches itself: two parts more than pi gap / 2 apart
             along the pipe closer than gap = max(GAP_FRACTION * total length, diameter).
             The check samples the segments, not the elements: its cost does not grow with
@@ -322,12 +363,14 @@ def build_pipe(
     segments = tuple(segments)
     if not segments:
         raise InputError("segments", "the chain is empty",
-                         "give at least one straight or arc segment")
+                         "give at least one straight, arc or spline segment")
     for i, seg in enumerate(segments):
-        if not isinstance(seg, (Straight, Arc)):
-            raise InputError(f"segments[{i}]", f"must be a Straight or an Arc, got {seg!r}",
-                             "build segments with Straight(...) or Arc(...)")
-    total = math.fsum(seg.arc_length for seg in segments)
+        if not isinstance(seg, (Straight, Arc, Spline)):
+            raise InputError(f"segments[{i}]",
+                             f"must be a Straight or an Arc or a Spline, got {seg!r}",
+                             "build segments with Straight(...), Arc(...) or Spline(...)")
+    placed = _place(p0, heading, segments)
+    total = math.fsum(length for *_, length in placed)
     gap = GAP_FRACTION * total
     gap_reason = f"{GAP_FRACTION:g} x the total length {total:.6g}"
     if diameter is not None and diameter > gap:
@@ -335,23 +378,21 @@ def build_pipe(
     piece = 0.25 * gap  # longest chord of the contact check
     nodes, lengths, curved, owner = [], [], [], []
     pieces_xy, pieces_s, pieces_owner = [], [], []
-    here, head, s_here = p0, float(heading), 0.0
-    for s, seg in enumerate(segments):
+    s_here = 0.0
+    for s, (seg, (here, head, curve, length)) in enumerate(zip(segments, placed)):
         n = seg.elements
-        xy, tangents = _segment_points(here, head, seg, np.arange(n + 1) / n)
+        xy, tangents = _segment_points(here, head, seg, np.arange(n + 1) / n, curve)
         block = np.hstack([xy, tangents])
         nodes.append(block if s == 0 else block[1:])
-        lengths += [seg.arc_length / n] * n
-        curved += [isinstance(seg, Arc)] * n
+        lengths += [length / n] * n
+        curved += [not isinstance(seg, Straight)] * n
         owner += [s] * n
-        pxy, fractions = _pieces(here, head, seg, piece)
+        pxy, fractions = _pieces(here, head, seg, piece, curve)
         pxy[-1] = xy[-1]  # pieces and nodes share the segment's end point exactly
         pieces_xy.append(pxy)
-        pieces_s.append(s_here + seg.arc_length * fractions)
+        pieces_s.append(s_here + length * fractions)
         pieces_owner.append(np.full(len(fractions) - 1, s))
-        here = (float(xy[-1, 0]), float(xy[-1, 1]))
-        head += seg.angle if isinstance(seg, Arc) else 0.0
-        s_here += seg.arc_length
+        s_here += length
     pipe = Pipe(np.vstack(nodes), np.array(lengths), np.array(curved), np.array(owner), segments)
     if end is not None:
         _check_end(pipe, _check_pair(end, "end"))

@@ -88,7 +88,7 @@ def _near_pairs(mid: np.ndarray, cell: float, max_pairs: int):
 
 
 def _kind(seg: object) -> str:
-    """'straight' or 'arc' for a geometry.Straight or geometry.Arc."""
+    """'straight', 'arc' or 'spline' for a geometry.Straight, Arc or Spline."""
     return type(seg).__name__.lower()
 
 
@@ -107,8 +107,11 @@ def _check_self_contact(segments, pieces, total_length: float, gap: float, gap_r
     the pipe come closer than ``gap``. Nearer parts are exempt: on any bend of radius >= gap / 2
     two points pi gap / 2 apart along the pipe are at least gap apart (Schur's comparison with
     a half circle of diameter gap), so only a pipe that turns back onto itself is refused.
+    A spline is not exempt from the crossing test: a curve through points can loop within
+    pi gap / 2 of its own length.
     """
     a, b, s0, s1, owner = pieces
+    exempt = np.array([_kind(seg) != "spline" for seg in segments])
     meet = 1e-9 * total_length
     apart = 0.5 * math.pi * gap
     crossing, touching = None, None
@@ -118,7 +121,7 @@ def _check_self_contact(segments, pieces, total_length: float, gap: float, gap_r
         # One segment (a straight run, or an arc of less than a full turn) cannot cross
         # itself, nor touch itself nearer than ``apart`` along it: skip those pairs.
         sep = s0[j] - s1[i]
-        other = (owner[i] != owner[j]) | (sep > apart)
+        other = (owner[i] != owner[j]) | (sep > apart) | ~exempt[owner[i]]
         i, j, sep = i[other], j[other], sep[other]
         dist, _, proper = _closest(a[i], b[i], a[j], b[j])
         hit = (j >= i + 2) & (proper | (dist <= meet))

@@ -20,7 +20,7 @@ from . import checks
 from . import defaults as D
 from .defaults import Numerics
 from .errors import InputError
-from .geometry import MAX_HEADING, Arc, Pipe, Segment, Straight, build_pipe
+from .geometry import MAX_HEADING, Arc, Pipe, Segment, Spline, Straight, build_pipe
 from .integrators import check_adaptive
 from .model import TERM_PARAMETERS, Parameters
 from .scene_types import (  # noqa: F401 (re-exported with the others)
@@ -49,7 +49,8 @@ MAX_SWEEP_POINTS = 100_000
 _TOP_KEYS = ("title", "description", "geometry", "supports", "parameters", "physical",
              "excitation", "analysis", "numerics")
 _SEGMENT_KEYS = {"straight": ("kind", "length", "elements"),
-                 "arc": ("kind", "radius", "angle", "elements")}
+                 "arc": ("kind", "radius", "angle", "elements"),
+                 "spline": ("kind", "points", "elements", "end_heading")}
 _ANALYSES = ("static", "modes", "stability", "response", "bifurcation", "continuation")
 
 
@@ -64,10 +65,15 @@ def _segment(path: str, item: Any, source: str | None) -> Segment:
     kind = t.string("kind", choices=tuple(_SEGMENT_KEYS))
     if kind == "straight":
         values = (t.number("length"), t.integer("elements"))
+    elif kind == "spline":  # the points are checked by Spline (geometry_spline)
+        if not t.has("points"):
+            raise t.error("points", "is missing", "add points = [[x, y], ...]")
+        values = (t.data["points"], t.integer("elements"),
+                  t.number("end_heading", None, ge=-MAX_HEADING, le=MAX_HEADING))
     else:
         values = (t.number("radius"), t.number("angle"), t.integer("elements"))
     try:
-        return Straight(*values) if kind == "straight" else Arc(*values)
+        return {"straight": Straight, "arc": Arc, "spline": Spline}[kind](*values)
     except InputError as err:
         raise t.wrap(err) from None
 
@@ -82,7 +88,7 @@ def _geometry(top: _Table) -> GeometrySpec:
                        "heading = -90.0 (along -Y) or 0.0 (along +X)")
     items = t.items("segments")
     if not items:
-        raise t.error("segments", "is empty", "give at least one straight or arc segment")
+        raise t.error("segments", "is empty", "give at least one straight, arc or spline segment")
     segments = tuple(_segment(path, item, top.source) for path, item in items)
     end = t.pair("end", None)
     return GeometrySpec(start, heading, segments, end)

@@ -61,7 +61,7 @@ class GeometrySpec:
     Attributes:
         start: Position of node 0.
         heading: Tangent direction at the start (degrees from +X).
-        segments: Straight and Arc segments in order.
+        segments: Straight, Arc and Spline segments in order.
         end: Expected end of the chain, or None.
     """
 
