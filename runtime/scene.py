@@ -108,7 +108,7 @@ def _check_unit_length(pipe: Pipe, source: str | None) -> None:
         raise InputError(
             "geometry.segments",
             f"the total length of a dimensionless scene must be 1, got {total:.12g}",
-            f"divide all lengths and radii by {total:.12g}, or give a [physical] table",
+            f"divide all lengths, radii and points by {total:.12g}, or give a [physical] table",
             source,
         )
 
