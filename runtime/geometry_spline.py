@@ -158,7 +158,8 @@ class Spline:
         for where, t, chord, field in ends:
             turn = float(_angle(t, chord))
             if abs(turn) > 0.5 * MAX_CHORD_TURN:
-                whose = "the chain's heading" if where == "start" else "end_heading"
+                whose = ("the chain's heading: geometry.heading before a first segment"
+                         if where == "start" else "end_heading")
                 raise InputError(
                     field, f"the {where} tangent ({whose}) and the chord at the {where} differ "
                     f"by {turn:.4g} degrees, more than {0.5 * MAX_CHORD_TURN:g}: a corner at "

@@ -157,7 +157,7 @@ def test_scene_reads_a_spline_and_requires_unit_length():
     ('{ kind = "spline", points = [[0.1, -0.5], [0.1, -0.7], [0.1, -1.0]], elements = 2 }',
      "segments[1].points[0]", "but the chain ends at (0, -0.5)"),
     ('{ kind = "spline", points = [[0.0, -0.5], [0.1, -0.7], [0.2, -0.9]], elements = 2 }',
-     "segments[1].points[1]", "the start tangent (the chain's heading) and the chord"),
+     "segments[1].points[1]", "the start tangent (the chain's heading: geometry.heading"),
     ('{ kind = "spline", points = [[0.0, -0.5], [0.0, -0.7], [0.0, -1.0]], elements = 2, '
      'end_heading = 0.0 }', "segments[1].end_heading", "a corner at the end"),
     ('{ kind = "spline", points = [[0.0, -0.5], [0.0, -0.7], [0.0, -1.0]], elements = 2, '
@@ -220,3 +220,13 @@ def test_a_spline_that_crosses_the_chain_or_itself_is_refused():
         build_pipe((0.0, 0.0), -90.0, [Spline(tuple(pts), 40)])
     assert "segments[0] (spline) and segments[0] (spline) meet near (0" in str(info.value)
     build_pipe((0.0, 0.0), -90.0, [Spline(tuple(pts[:-2]), 40)])  # the open loop passes
+
+
+def test_a_spline_that_stops_and_turns_back_is_refused_as_a_cusp():
+    """The guard behind the corner rules (which the points of a scene meet first): a start
+    slope against the first chord makes the spline stop and turn back."""
+    xy = np.array([[0.0, 0.0], [0.0, -0.5], [0.0, -1.0]])
+    with pytest.raises(InputError, match=r"^points\[1\]: the spline nearly stops before this "
+                       r"point \(speed 0(\.\d+)? of the chord-length"):
+        gs.SplineCurve(xy, np.array([0.0, 1.0]), None)
+    assert gs.SplineCurve(xy, np.array([0.0, -1.0]), None).length == pytest.approx(1.0)
