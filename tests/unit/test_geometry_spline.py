@@ -147,6 +147,29 @@ def test_scene_reads_a_spline_and_requires_unit_length():
                      'elements = 8 }')
 
 
+def physical_scene(spline: str):
+    data = tomllib.loads(GEOMETRY.replace("SPLINE", spline))
+    del data["parameters"]
+    data["physical"] = {"E": 210e9, "rho_pipe": 7800.0, "rho_fluid": 1000.0,
+                        "d_outer": 0.01, "d_inner": 0.009, "U": 1.0}
+    return parse_scene(data, "p.toml")
+
+
+def test_end_heading_applies_and_a_physical_spline_scales_with_the_pipe():
+    pts = "[[0.0, -0.5], [0.02, -0.65], [0.08, -0.78], [0.18, -0.86]]"
+    free = physical_scene(f'{{ kind = "spline", points = {pts}, elements = 8 }}').pipe_given
+    scene = physical_scene(f'{{ kind = "spline", points = {pts}, elements = 8, '
+                           'end_heading = -30.0 }')
+    given = scene.pipe_given
+    np.testing.assert_allclose(given.nodes[-1, 2:], [math.cos(math.radians(-30.0)),
+                                                     math.sin(math.radians(-30.0))], atol=1e-15)
+    assert abs(free.nodes[-1, 3] - given.nodes[-1, 3]) > 0.05  # not-a-knot ends elsewhere
+    unit = scene.pipe()
+    np.testing.assert_allclose(unit.nodes[:, :2] * given.total_length, given.nodes[:, :2],
+                               atol=1e-14)
+    assert unit.total_length == pytest.approx(1.0, rel=1e-14)
+
+
 @pytest.mark.parametrize("spline, field, words", [
     ('{ kind = "spline", points = [[0.0, -0.5], [0.0, -1.0]], elements = 2 }',
      "segments[1].points", "needs at least 3 points"),
