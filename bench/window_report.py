@@ -12,8 +12,8 @@ estimators' honesty table and its text in section 2; alone it prints them. Not a
   omega = 70.5, recorded 10..20, classified chaotic (the largest Lyapunov exponent). A
   window statistic (tip-X range, extremes, dominant frequency) is a random variable over
   realisations of the motion; its converged reference is the mean and standard deviation
-  over an ensemble of RK4 realisations at dt = 2e-4 (perturb_tip (0, 0.001 (1 + 1e-4 k)),
-  pointwise converged to 1e-8 before they part). The entry's spread is scored against that
+  over an ensemble of RK4 realisations at dt = 2e-4 (perturb_tip (0, 0.001 (1 + PART k)),
+  pointwise converged to 1e-8 before they part), far enough apart to be distinct samples. The entry's spread is scored against that
   standard deviation, and the value's distance from the ensemble mean against the spread.
 - **Transient windows** (G05, G08): the 6-element L-pipe's growing flutter at u = 8,
   recorded 5..10, HHT at 8, 16 and 40 (the default) steps per period and genalpha at
@@ -41,6 +41,9 @@ CHAOS = {"u": 5.0, "excitation": {"d0": 0.05, "omega": 70.5, "direction": "x"},
          "window": (10.0, 20.0), "perturb": 0.001}
 TRANSIENT = {"u": 8.0, "window": (5.0, 10.0), "perturb": 0.001}
 ENSEMBLE = 24  # RK4 realisations of the chaotic window (12 in --quick)
+# Their perturbations differ by PART of the first: 1e-4 parted them only inside the window
+# (24 gave the tip's min X a deviation of 0.00049, 8 parted by 0.15 gave 0.00115).
+PART = 0.05
 STATISTICS = ("tip-X range", "tip min X", "tip max X", "tip min Y", "tip max Y", "frequency")
 
 
@@ -121,7 +124,7 @@ def chaotic(quick: bool) -> tuple[list, str]:
         log(f"chaotic window: RK4 realisation {k + 1} of {n}")
         s, _ = response(l_pipe(4, c["u"], {"dt": 2e-4}, {
             "t_end": t1, "record_from": t0,
-            "perturb_tip": [0.0, c["perturb"] * (1.0 + 1e-4 * k)]}, c["excitation"]))
+            "perturb_tip": [0.0, c["perturb"] * (1.0 + PART * k)]}, c["excitation"]))
         values.append(statistics(s))
     ens_wall = time.perf_counter() - start
     values = np.array(values)
@@ -171,7 +174,9 @@ def chaotic(quick: bool) -> tuple[list, str]:
 classified chaotic by its largest Lyapunov exponent. A statistic over a chaotic window (the
 tip-X range, the extremes, the dominant frequency) differs from realisation to realisation;
 its converged reference is its mean and standard deviation over {n} RK4 realisations at
-dt = 2e-4 (perturb_tip (0, {c['perturb']:g} (1 + 1e-4 k)), k = 0..{n - 1}; {ens_wall:.0f} s),
+dt = 2e-4 (perturb_tip (0, {c['perturb']:g} (1 + {PART:g} k)), k = 0..{n - 1}; {ens_wall:.0f} s:
+realisations 1e-4 apart had not parted enough: 24 of them gave the tip's min X a deviation of
+0.00049, 8 that were 0.15 apart 0.00115),
 and the response's `error` gives, for a chaotic window, their spread
 (window_stats.window_spread, labelled `kind` = "spread"): the root mean square of the
 statistic's standard deviation over the runs made for the estimate and of the gap between
