@@ -13,8 +13,9 @@ estimators' honesty table and its text in section 2; alone it prints them. Not a
   window statistic (tip-X range, extremes, dominant frequency) is a random variable over
   realisations of the motion; its converged reference is the mean and standard deviation
   over an ensemble of RK4 realisations at dt = 2e-4 (perturb_tip (0, 0.001 (1 + PART k)),
-  pointwise converged to 1e-8 before they part), far enough apart to be distinct samples. The entry's spread is scored against that
-  standard deviation, and the value's distance from the ensemble mean against the spread.
+  pointwise converged to 1e-8 before they part), far enough apart to be distinct samples.
+  The entry's spread is scored against that standard deviation, and the value's distance
+  from the ensemble mean against the spread.
 - **Transient windows** (G05, G08): the 6-element L-pipe's growing flutter at u = 8,
   recorded 5..10, HHT at 8, 16 and 40 (the default) steps per period and genalpha at
   tolerance 1e-3, against RK4 at half its stability limit on the same sample times (HHT) or
