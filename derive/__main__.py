@@ -14,7 +14,7 @@ from pathlib import Path
 
 import sympy as sp
 
-from . import emit_c, emit_contract, emit_md, lagrange, manifest
+from . import emit_c, emit_contract, emit_md, emit_points, lagrange, manifest
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -39,9 +39,14 @@ def render() -> dict[str, str]:
         files[f"ap_{v.name}.c"] = text
         counts[v.name] = {k.name: {"outputs": k.outputs, "ops_before": k.ops_before,
                                    "ops_after": k.ops_after} for k in lowered}
+    text, lowered, point_table = emit_points.points_file(ban, manifest.inputs_hash()[:16])
+    files[emit_points.FILE] = text
+    for name, ks in lowered.items():
+        counts[name] = {k.name: {"outputs": k.outputs, "ops_before": k.ops_before,
+                                 "ops_after": k.ops_after} for k in ks}
     files["ancfpipe_kernels.c"] = emit_contract.unity(ban, [n for n in files if n.endswith(".c")])
     files["DERIVATION.md"] = emit_md.derivation_md(ban, counts, table)
-    files["MANIFEST.json"] = manifest.manifest(files, counts, table)
+    files["MANIFEST.json"] = manifest.manifest(files, counts, table, point_table)
     return {name: _normalise(text) for name, text in files.items()}
 
 

@@ -10,7 +10,7 @@
 
 from __future__ import annotations
 
-from . import emit_c, lagrange
+from . import emit_c, emit_points, lagrange, points
 from .params import PARAMS
 
 # The structs of the contract as C declarations, one field a line; the Cython declarations are
@@ -75,6 +75,11 @@ def _enums() -> list[tuple[str, list[tuple[str, int, str]]]]:
          [(f"AP_WRT_{w.upper()}", i, "") for i, w in enumerate(lagrange.WRT)]
          + [("AP_NWRT", len(lagrange.WRT), "")]),
         ("variants in the registry", [("AP_NVARIANTS", len(lagrange.VARIANTS), "")]),
+        ("slots of a point term's ref (derive/points.py): the node's reference, then its "
+         "constants", [(f"AP_PT_{n.upper()}", i, "") for i, n in enumerate(points.REFERENCE_NAMES)]
+         + [(c.c_enum, c.slot, f"{c.meaning}, in {c.scale}") for c in points.POINT_CONSTANTS]),
+        ("point variants (ap_point_variants)",
+         [("AP_NPOINT_VARIANTS", len(points.POINT_VARIANTS), "")]),
     ]
 
 
@@ -94,6 +99,8 @@ def header(banner: str) -> str:
         enums.append(f"/* {comment} */\nenum {{\n{body}\n}};")
     structs = {name: "\n".join(f"    {f}" for f in _fields(name, True)) for name in STRUCTS}
     externs = "\n".join(f"extern const ap_variant ap_{v.name};" for v in lagrange.VARIANTS)
+    externs += "\n" + "\n".join(f"extern const ap_variant ap_{name};  /* {emit_points.FILE} */"
+                                for name in emit_points.variant_names())
     commons = "\n".join(f"ap_kernel ap_{emit_c.reference_name(c)}_{name};  /* ap_"
                         f"{emit_c.reference_name(c)}_shared.c */"
                         for c in (False, True) for name in emit_c.shared(c))
@@ -146,6 +153,10 @@ typedef struct ap_variant {{
 
 {externs}
 extern const ap_variant *const ap_variants[AP_NVARIANTS];
+/* point terms at one node (springs, lumped masses): the same kernel signature and roles, the
+   node's coordinates in slots 0..3 of q, ref = [q0 of the node, AP_PT_* constants] */
+extern const ap_variant *const ap_point_variants[AP_NPOINT_VARIANTS];
+extern const char *const ap_point_ref_names[AP_NREF];
 extern const ap_param ap_params[AP_NPARAM];
 extern const char *const ap_role_names[AP_NROLES];
 extern const char *const ap_wrt_names[AP_NWRT];
@@ -177,7 +188,8 @@ def pxd(banner: str) -> str:
     for name in ("ap_param", "ap_kernel_info", "ap_variant"):
         lines += ["", f"    ctypedef struct {name}:"]
         lines += [f"        {f}" for f in _fields(name, False)]
-    lines += ["", "    const ap_variant *ap_variants[]", "    const ap_param ap_params[]",
+    lines += ["", "    const ap_variant *ap_variants[]", "    const ap_variant *ap_point_variants[]",
+              "    const char *ap_point_ref_names[]", "    const ap_param ap_params[]",
               "    const char *ap_role_names[]", "    const char *ap_wrt_names[]",
               "    void ap_shape(double xi, double l, double *N)"]
     return "\n".join(lines) + "\n"
@@ -191,12 +203,16 @@ def registry(banner: str) -> str:
     roles = ", ".join(f'"{name}"' for name, _ in lagrange.ROLES)
     wrt = ", ".join(f'"{w}"' for w in lagrange.WRT)
     laws = "\n".join(emit_c.lower_law(law) for law in lagrange.LAWS)
+    pts = ",\n".join(f"    &ap_{name}" for name in emit_points.variant_names())
+    pnames = ", ".join(f'"{n}"' for n in emit_points.ref_names())
     return (f'{banner}\n#include <math.h>\n#include <stddef.h>\n#include "ancfpipe_kernels.h"\n\n'
             f"const ap_param ap_params[AP_NPARAM] = {{\n{params},\n}};\n\n"
             f"const char *const ap_role_names[AP_NROLES] = {{{roles}}};\n"
             f"const char *const ap_wrt_names[AP_NWRT] = {{{wrt}}};\n\n"
             f"{laws}\n{emit_c.lower_shape()}\n"
-            f"const ap_variant *const ap_variants[AP_NVARIANTS] = {{\n{rows},\n}};\n")
+            f"const ap_variant *const ap_variants[AP_NVARIANTS] = {{\n{rows},\n}};\n"
+            f"const ap_variant *const ap_point_variants[AP_NPOINT_VARIANTS] = {{\n{pts},\n}};\n"
+            f"const char *const ap_point_ref_names[AP_NREF] = {{{pnames}}};\n")
 
 
 def unity(banner: str, sources: list[str]) -> str:

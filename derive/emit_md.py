@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from . import energies, lagrange, shape
+from . import emit_points, energies, lagrange, shape
 from . import kinematics as kin
 from .params import OTHER_SYMBOLS, PARAMS
 
@@ -247,6 +247,7 @@ def derivation_md(banner: str, counts: dict, table: dict) -> str:
             "a uniform frame velocity does not load the pipe. The kernels keep only the "
             "inertial load $\\int S^T \\sqrt{g_0}\\,dx\\;\\ddot w_b$ with "
             "$w_b = d_0 \\sin(\\omega t)\\,e$ (the role `time_load`).", "",
+            *emit_points.markdown(_tex),
             "## Deviations from the printed paper", "", "| deviation | pinned by |", "|---|---|"]
     out += [f"| {d} | {t} |" for d, t in DEVIATIONS]
     out += ["", "## Integration measure and quadrature", "",

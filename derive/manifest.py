@@ -36,9 +36,10 @@ def banner(comment: tuple[str, str] = ("/*", "*/")) -> str:
             f"sympy {sp.__version__}, inputs sha256={inputs_hash()[:16]} {comment[1]}")
 
 
-def manifest(files: dict[str, str], counts: dict, variants: dict) -> str:
+def manifest(files: dict[str, str], counts: dict, variants: dict,
+             point_variants: dict | None = None) -> str:
     """MANIFEST.json text: versions, input hash, per-file sha256, operation counts, and the C
-    function in each kernel slot of each variant."""
+    function in each kernel slot of each variant (elements; point terms apart)."""
     data = {
         "generator": f"{COMMAND} (python -m ancfpipe.derive)",
         "sympy": sp.__version__,
@@ -49,4 +50,6 @@ def manifest(files: dict[str, str], counts: dict, variants: dict) -> str:
         "operation_counts": counts,
         "variants": variants,
     }
+    if point_variants:
+        data["point_variants"] = point_variants
     return json.dumps(data, indent=2, sort_keys=True) + "\n"

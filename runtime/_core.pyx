@@ -50,7 +50,7 @@ def derive_hash():
 def static_even_in_u(str variant):
     """True if the variant's static residual f_pot(q) + f_nc(q, 0) is even in u (derived in
     derive/lagrange.py, generated into the variant table): the statics at -u are those at u."""
-    return bool(ap_variants[_variant_index(variant)].static_even_u)
+    return bool(_variant(variant).static_even_u)
 
 
 def find_variant(bint curved, bint flow, bint base):
@@ -62,11 +62,43 @@ def find_variant(bint curved, bint flow, bint base):
     raise KeyError(f"no compiled variant with curved={curved}, flow={flow}, base={base}")
 
 
+def point_variant_names():
+    """Names of the compiled point-term variants (springs and lumped masses at a node)."""
+    return [ap_point_variants[i].name.decode() for i in range(AP_NPOINT_VARIANTS)]
+
+
+def find_point_variant(bint base):
+    """Name of the point variant with (base) or without the frame's inertial load."""
+    for i in range(AP_NPOINT_VARIANTS):
+        if ap_point_variants[i].base == base:
+            return ap_point_variants[i].name.decode()
+    raise KeyError(f"no compiled point variant with base={base}")
+
+
+def point_ref_names():
+    """The names of the 9 slots of a point term's ref: the node's reference coordinates, then
+    its constants (kx, ky, k_theta, mass, rotary_inertia; generated/ap_points.c)."""
+    return [ap_point_ref_names[i].decode() for i in range(AP_NREF)]
+
+
 cdef int _variant_index(str name) except -1:
+    """Index of a variant by name: element variants first, then the point variants."""
     for i in range(AP_NVARIANTS):
         if ap_variants[i].name.decode() == name:
             return i
-    raise KeyError(f"unknown kernel variant {name!r}; known: {variant_names()}")
+    for i in range(AP_NPOINT_VARIANTS):
+        if ap_point_variants[i].name.decode() == name:
+            return AP_NVARIANTS + i
+    raise KeyError(f"unknown kernel variant {name!r}; known: "
+                   f"{variant_names() + point_variant_names()}")
+
+
+cdef const ap_variant *_by_index(int i) noexcept:
+    return ap_variants[i] if i < AP_NVARIANTS else ap_point_variants[i - AP_NVARIANTS]
+
+
+cdef const ap_variant *_variant(str name) except NULL:
+    return _by_index(_variant_index(name))
 
 
 cdef str _wrt_label(const ap_kernel_info *k):
@@ -78,7 +110,7 @@ cdef str _wrt_label(const ap_kernel_info *k):
 
 def kernel_table(str variant):
     """The variant's kernels as dicts: name, role, wrt, size, linear, law (has a time law)."""
-    cdef const ap_variant *v = ap_variants[_variant_index(variant)]
+    cdef const ap_variant *v = _variant(variant)
     cdef int i
     out = []
     for i in range(v.nkernels):
@@ -93,7 +125,7 @@ def _registry_names():
     """Every kernel name in the registry (first seen first) and {(role, wrt): name} (time
     loads excepted: a role may hold several)."""
     names, by_role = [], {}
-    for v in variant_names():
+    for v in variant_names() + point_variant_names():
         for k in kernel_table(v):
             if k["name"] not in names:
                 names.append(k["name"])
@@ -135,10 +167,10 @@ cdef const ap_kernel_info *_lookup(str variant, str kernel) except? NULL:
         if kernel not in _COLUMN:
             raise KeyError(f"unknown kernel {kernel!r}; known: {KERNELS}")
         vi = _variant_index(variant)
-        k = _find(ap_variants[vi], kernel)
-        _LOOKUP[key] = (vi, -1 if k == NULL else k - ap_variants[vi].kernels)
+        k = _find(_by_index(vi), kernel)
+        _LOOKUP[key] = (vi, -1 if k == NULL else k - _by_index(vi).kernels)
     vi, ki = _LOOKUP[key]
-    return NULL if ki < 0 else &ap_variants[vi].kernels[ki]
+    return NULL if ki < 0 else &_by_index(vi).kernels[ki]
 
 
 def available(str variant, str kernel):
@@ -250,7 +282,7 @@ cdef class Assembly:
         self.parts = <const ap_kernel_info **> calloc(NPART * self.n_el, sizeof(ap_kernel_info *))
         names = []
         for e, name in enumerate(variants):
-            self.var[e] = ap_variants[_variant_index(name)]
+            self.var[e] = _variant(name)
             for c in range(self.var[e].nkernels):
                 k = &self.var[e].kernels[c]
                 self.col[_COLUMN[k.name.decode()] * self.n_el + e] = k

@@ -32,6 +32,7 @@ from ._core import (
 )
 from .errors import ComputationError, InputError, param
 from .geometry import Pipe
+from .points import PointTerm, rows
 from .supports import DofMap, Support, build_dofmap
 
 _PARAMETERS = parameters()  # the generated table: [(name, default, meaning)] by slot
@@ -126,6 +127,8 @@ class Model:
             where u != 0.
         base: use kernels with base excitation: True always, None (default) where d0 != 0.
         gauss_points: quadrature points per element (defaults.GAUSS_POINTS).
+        points: springs and lumped masses at nodes (runtime/points.py), assembled after the
+            elements; none (the default) leaves the assembly exactly the elements'.
     """
 
     pipe: Pipe
@@ -134,6 +137,7 @@ class Model:
     flow: bool | None = None
     base: bool | None = None
     gauss_points: int = D.GAUSS_POINTS
+    points: tuple[PointTerm, ...] = ()
     dofmap: DofMap = field(init=False)
 
     def __post_init__(self) -> None:
@@ -143,6 +147,7 @@ class Model:
         if self.params.u != 0.0 and not self.flow:
             raise ValueError("u != 0 needs flow kernels (flow=True)")
         self.supports = tuple(self.supports)
+        self.points = tuple(self.points)
         self.dofmap = build_dofmap(self.pipe, self.supports)
         self._assemble()
         self.q0 = self.pipe.reference_coordinates()
@@ -155,10 +160,13 @@ class Model:
         self.variants = [find_variant(bool(c), self.flow, self.base)
                          for c in self.pipe.curved]
         x, w = gauss_rule(self.gauss_points)
-        self._asm = Assembly(self.variants,
-                                   np.ascontiguousarray(self.pipe.element_reference()),
-                                   np.ascontiguousarray(self.pipe.element_dofs()),
-                                   self.pipe.n_coords, self.params.vector(), x, w)
+        variants, refs, dofs = (self.variants, self.pipe.element_reference(),
+                                self.pipe.element_dofs())
+        if self.points:  # point terms: one more "element" each, on its node's coordinates
+            pv, pr, pd = rows(self.pipe, self.points, self.base)
+            variants, refs, dofs = variants + pv, np.vstack([refs, pr]), np.vstack([dofs, pd])
+        self._asm = Assembly(variants, np.ascontiguousarray(refs), np.ascontiguousarray(dofs),
+                             self.pipe.n_coords, self.params.vector(), x, w)
 
     # -- parameters -----------------------------------------------------------------------
     def at(self, **changes: float | None) -> Model:
