@@ -121,16 +121,17 @@ def observed_order(values: Sequence, ratio: float = 2.0) -> np.ndarray:
 def refined(model: Model, factor: int = 2) -> Model:
     """The same model with ``factor`` times the elements in every segment.
 
-    Node i of the model is node factor * i of the refined one, so the supports keep their
-    places. The parameters are the model's current ones.
+    Node i of the model is node factor * i of the refined one, so the supports and the point
+    terms keep their places. The parameters are the model's current ones.
     """
     pipe = model.pipe
     segments = [replace(s, elements=s.elements * factor) for s in pipe.segments]
     tx, ty = pipe.nodes[0, 2:]
     fine = build_pipe(tuple(pipe.nodes[0, :2]), math.degrees(math.atan2(ty, tx)), segments)
     supports = tuple(Support(s.node * factor, s.kind) for s in model.supports)
+    points = tuple(replace(t, node=t.node * factor) for t in model.points)
     return Model(fine, supports, model.params, flow=model.flow, base=model.base,
-                 gauss_points=model.gauss_points)
+                 gauss_points=model.gauss_points, points=points)
 
 
 def _fine_tol(tol: float, factor: int) -> float:

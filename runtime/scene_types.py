@@ -18,6 +18,7 @@ from .defaults import Numerics
 from .geometry import Pipe, Segment, unit_vector
 from .memory import memory_guard
 from .model import Model, Parameters
+from .points import PointTerm
 from .supports import DofMap, Support, build_dofmap
 from .units import Dimensionless, Physical, to_dimensionless
 
@@ -254,6 +255,8 @@ class Scene:
         analyses: Analyses present, by name, in file order.
         numerics: Numerical settings.
         source: File the scene was read from, or None.
+        points: The [[points]] entries: springs and lumped masses at nodes, dimensionless
+            (runtime/points.py; converted from SI in a physical scene).
     """
 
     title: str
@@ -266,6 +269,7 @@ class Scene:
     analyses: Mapping[str, Analysis]
     numerics: Numerics
     source: str | None = None
+    points: tuple[PointTerm, ...] = ()
 
     @property
     def is_physical(self) -> bool:
@@ -352,4 +356,4 @@ def _build_model(scene: Scene) -> Model:
         params = replace(params, u=0.0)
     return Model(scene.pipe(), scene.supports, params, flow=flow,
                  base=scene.excitation is not None,
-                 gauss_points=scene.numerics.gauss_points)
+                 gauss_points=scene.numerics.gauss_points, points=scene.points)

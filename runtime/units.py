@@ -184,3 +184,16 @@ def plausibility(phys: Physical, length: float) -> list[str]:
                    f"{PLAUSIBLE_PI0:g}: a pipe only a few diameters long, outside the beam "
                    "model; are the diameters in m?")
     return out
+
+
+def point_to_dimensionless(phys: Physical, length: float, k: tuple[float, float],
+                           k_theta: float, mass: float,
+                           rotary_inertia: float) -> tuple[tuple[float, float], float, float,
+                                                           float]:
+    """A point term's constants in SI (k in N/m, k_theta in N m/rad, mass in kg, rotary
+    inertia in kg m^2) as the dimensionless ones of derive/points.py: k L^3/EI, k_theta L/EI,
+    mass / ((M + m) L), rotary inertia / ((M + m) L^3); L the total length in m."""
+    L = _length(length)
+    mu = (phys.M + phys.m) * L  # the mass of pipe and fluid
+    return ((k[0] * L**3 / phys.EI, k[1] * L**3 / phys.EI), k_theta * L / phys.EI,
+            mass / mu, rotary_inertia / (mu * L**2))

@@ -50,7 +50,7 @@ def _sweep_settings(scene: Scene, model: Model, a: BifurcationAnalysis,
     if not a.lyapunov:
         settings.pop("lyapunov", None)
         settings.pop("lyapunov_time", None)
-    return {
+    out = {
         "version": __version__,
         "nodes": pipe.nodes, "element_length": pipe.element_length, "curved": pipe.curved,
         "supports": [[s.node, s.kind] for s in model.supports],
@@ -58,6 +58,9 @@ def _sweep_settings(scene: Scene, model: Model, a: BifurcationAnalysis,
         "gauss_points": model.gauss_points, "analysis": settings,
         "numerics": numerics, "perturb": list(perturb),
     }
+    if model.points:  # only then: the keys of sweeps without point terms stay as they were
+        out["points"] = [asdict(t) for t in model.points]
+    return out
 
 
 def _sweep_perturbation(scene: Scene, model: Model) -> tuple[float, float]:
@@ -116,7 +119,7 @@ def run(scene: Scene, model: Model, analysis: BifurcationAnalysis, outdir: Path,
     model = model.at(u=u0, omega=scene.excitation.omega if scene.excitation else 0.0)
     key = sweep_key(a.parameter, _sweep_settings(scene, model, a, perturb))
     spec = PointSpec(token=key, pipe=model.pipe, supports=tuple(model.supports),
-                     params=model.params, flow=model.flow, base=model.base,
+                     points=model.points, params=model.params, flow=model.flow, base=model.base,
                      gauss_points=model.gauss_points, analysis=a, numerics=scene.numerics,
                      perturb=perturb, q_eq=q_eq)
     folder = outdir / ".sweep-bifurcation" / key.split(":")[1]

@@ -32,6 +32,7 @@ class PointSpec:
     token: str
     pipe: object
     supports: tuple
+    points: tuple  # the model's point terms (springs, lumped masses)
     params: Parameters
     flow: bool
     base: bool
@@ -52,7 +53,8 @@ def worker_model(spec: PointSpec) -> Model:
     """The worker's Model for this sweep, built on first use (never shared between threads)."""
     if getattr(_WORKER, "token", None) != spec.token:
         _WORKER.model = Model(spec.pipe, spec.supports, spec.params, flow=spec.flow,
-                              base=spec.base, gauss_points=spec.gauss_points)
+                              base=spec.base, gauss_points=spec.gauss_points,
+                              points=spec.points)
         _WORKER.token = spec.token
     return _WORKER.model
 
