@@ -188,7 +188,8 @@ def pxd(banner: str) -> str:
     for name in ("ap_param", "ap_kernel_info", "ap_variant"):
         lines += ["", f"    ctypedef struct {name}:"]
         lines += [f"        {f}" for f in _fields(name, False)]
-    lines += ["", "    const ap_variant *ap_variants[]", "    const ap_variant *ap_point_variants[]",
+    lines += ["", "    const ap_variant *ap_variants[]",
+              "    const ap_variant *ap_point_variants[]",
               "    const char *ap_point_ref_names[]", "    const ap_param ap_params[]",
               "    const char *ap_role_names[]", "    const char *ap_wrt_names[]",
               "    void ap_shape(double xi, double l, double *N)"]

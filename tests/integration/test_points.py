@@ -97,7 +97,8 @@ def test_tip_mass_of_ratio_one_gives_lambda1_1_24792():
 
 @pytest.mark.parametrize("ends", [dict(mu=1.0, j=0.05), dict(mu=0.2, j=0.01),
                                   dict(k_theta=5.0), dict(mu=0.5, k_theta=20.0)],
-                         ids=["mass_inertia", "light_mass_inertia", "rot_spring", "mass_rot_spring"])
+                         ids=["mass_inertia", "light_mass_inertia", "rot_spring",
+                              "mass_rot_spring"])
 def test_tip_rotary_inertia_and_rotational_spring_follow_the_exact_beam(ends):
     """Rotary inertia (the director form of derive/points.py, exact in the linear theory) and
     a rotational spring at the tip: lambda1 within 1e-3 relative of the exact beam (12
@@ -144,6 +145,7 @@ class Galerkin:
         self.n = modes
 
     def eigenvalues(self, k: float, u: float, beta: float = 0.2) -> np.ndarray:
+        """Eigenvalues lambda of the first-order system (e^(lambda t))."""
         K = np.diag(self.lam**4) + u**2 * self.B + k * np.outer(self.end, self.end)
         C = 2 * math.sqrt(beta) * u * self.D
         Z, I = np.zeros((self.n, self.n)), np.eye(self.n)
@@ -151,6 +153,7 @@ class Galerkin:
         return np.linalg.eigvals(A)
 
     def lambda1(self, k: float) -> float:
+        """sqrt of the lowest frequency at u = 0."""
         w = np.abs(self.eigenvalues(k, 0.0).imag)
         return float(math.sqrt(w[w > 1e-9].min()))
 
@@ -170,7 +173,7 @@ GALERKIN = Galerkin()
 
 
 def test_the_galerkin_reference_has_the_known_limits():
-    """Without the spring 5.5916 (flutter; docs/model.md, "Gravity, for checking"); a stiff
+    """Without the spring 5.5916 (flutter, as tests/integration/test_gravity.py's); a stiff
     spring tends to the clamped-pinned beam's 3.92660 and the divergence of the
     clamped-pinned pipe at u = 4.4934 (tan u = u; 12 modes: 4.4962 at k = 1e4)."""
     assert GALERKIN.critical(0.0) == (pytest.approx(5.5916, abs=2e-4), "flutter")
