@@ -128,7 +128,7 @@ def markdown(tex) -> list[str]:
             f"- exact rotary energy, not used: $J_p\\dot\\theta^2/2 = "
             f"{tex(points.exact_rotary_kinetic().xreplace(names))}$; the difference is "
             "$\\frac{J_p}{2}((f^2 - 1)\\dot\\theta^2 + \\dot f^2)$, $f = |r'|/|r_0'|$ "
-            '(docs/model.md, "Point terms"; tests/derive/test_points.py)', "",
+            '(docs/model.md, "Point terms"; tests/derive/test_point_derivation.py)', "",
             "Eq. (1) at the node, $\\dot w_b$ dropping out as for the elements:", "",
             f"- $\\frac{{d}}{{dt}}\\frac{{\\partial T_p}}{{\\partial \\dot q_n}} - "
             f"\\frac{{\\partial T_p}}{{\\partial q_n}} = "

@@ -12,6 +12,7 @@ derive/points.py against solutions written here independently of the ANCF code.
   clamped-free beam modes.
 - The L-pipe's assembled matrices with the spring and mass added by hand to the right
   diagonal entries, solved with scipy.
+- A free vibration in the time integrators against the exact beam's frequency.
 
 Geometry: the straight pipe heads along -Y from its clamp at node 0, so X is across it.
 """
@@ -24,9 +25,11 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 from ancfpipe import eigen, statics
+from ancfpipe.dynamics import simulate
 from ancfpipe.geometry import paper_l_pipe, straight_pipe
 from ancfpipe.model import Model, Parameters
 from ancfpipe.points import PointTerm
+from ancfpipe.stepping import Options
 from ancfpipe.supports import Support
 from scipy.optimize import brentq
 
@@ -235,3 +238,22 @@ def test_a_spring_at_the_l_pipes_mid_node_is_its_stiffness_on_the_diagonal(u):
     w_held = np.sort(np.abs(eigen.spectrum(held, q).w))[:3]
     w_bare = np.sort(np.abs(eigen.spectrum(bare, q).w))[:3]
     assert np.abs(w_held / w_bare - 1).max() > 0.05  # the spring and mass do change them
+
+
+@pytest.mark.parametrize("method,rtol", [("rk4", 1e-5), ("hht", 1e-4)])
+def test_free_vibration_with_a_tip_body_swings_at_the_exact_frequency(method, rtol):
+    """The point mass and rotary inertia in the time integrators: started in mode 1 (10
+    elements, mu = 1, j = 0.05, amplitude 1e-3), the tip crosses zero at the exact beam's
+    w1 = lambda1^2 = 1.49106 (measured: RK4 1.5e-8, HHT's default step 2.2e-6 relative)."""
+    m = cantilever(10, tip(10, mass=1.0, rotary_inertia=0.05))
+    sp = eigen.spectrum(m, m.q0[m.free], with_modes=True)
+    i = int(np.argmin(np.where(sp.w.real > 1e-6, sp.w.real, np.inf)))
+    q = m.q0 + 1e-3 * sp.modes[:, i].real
+    w1 = first_root(mu=1.0, j=0.05) ** 2
+    run = simulate(m, np.r_[q[m.free], np.zeros(m.n_free)], 3 * 2 * math.pi / w1,
+                   Options(method=method))
+    x, t = run.tip[:, 0], run.t
+    s = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))  # upward crossings, interpolated
+    crossings = t[s] - x[s] * (t[s + 1] - t[s]) / (x[s + 1] - x[s])
+    assert len(crossings) >= 2
+    assert 2 * math.pi / np.diff(crossings).mean() == pytest.approx(w1, rel=rtol)
