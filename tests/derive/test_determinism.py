@@ -52,9 +52,9 @@ def test_derivation_is_independent_of_the_hash_seed(derived):
     assert sorted(a) == sorted(b)
     differ = [name for name in a if a[name] != b[name]]
     assert not differ, f"PYTHONHASHSEED {SEEDS[0]} vs {SEEDS[1]} give different {differ}"
-    # the header, the .pxd, the unity file, the registry, 2 shared and 8 variant files,
-    # DERIVATION.md and MANIFEST.json
-    assert len(a) == 16 and sum(name.startswith("ap_") for name in a) == 11, sorted(a)
+    # the header, the .pxd, the unity file, the registry, 2 shared and 8 variant files, the
+    # point kernels (ap_points.c), DERIVATION.md and MANIFEST.json
+    assert len(a) == 17 and sum(name.startswith("ap_") for name in a) == 12, sorted(a)
 
 
 @pytest.mark.derive
