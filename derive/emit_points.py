@@ -9,6 +9,7 @@ import re
 import sympy as sp
 
 from . import emit_c, points
+from . import kinematics as kin
 from .params import PARAMS
 
 FILE = "ap_points.c"
@@ -34,7 +35,7 @@ def lower(k: points.PointKernel, prefix: str) -> emit_c.LoweredKernel:
         used.add("ref")
     if params:
         used.add("p")
-    if any(s.name == "t" for s in free):
+    if kin.t in free:
         used.add("t")
     head = (f"/* {k.name}: {k.doc}; eq. {k.eq}. out[{k.size}]"
             + (", row-major: out[8*i + j] = d r_i / d y_j */" if k.expr.cols > 1 else " */"))

@@ -39,7 +39,7 @@ from functools import lru_cache
 import sympy as sp
 
 from . import kinematics as kin
-from .lagrange import LAWS, base_motion
+from .lagrange import LAWS, Law, base_motion
 from .params import symbols
 
 P = symbols()
@@ -156,7 +156,7 @@ class PointKernel:
     doc: str
     eq: str
     expr: sp.Matrix
-    law: object = None
+    law: Law | None = None  # the time law of a time_load kernel
 
     @property
     def size(self) -> int:

@@ -38,7 +38,8 @@ def parameters():
 
 
 def variant_names():
-    """Names of the compiled variants, in registry order."""
+    """Names of the compiled element variants, in registry order (the point terms' are
+    ``point_variant_names``)."""
     return [ap_variants[i].name.decode() for i in range(AP_NVARIANTS)]
 
 
@@ -235,7 +236,8 @@ cdef class Assembly:
     F(q, qd, t) = f_pot + f_nc + sum_j b_j g_j of eq. (5) from the roles of the contract.
 
     Args:
-        variants: kernel variant name per element.
+        variants: kernel variant name per element (a point term is one more "element": its
+            point variant, its node's coordinates in dofs, its constants in refs).
         refs: (n_el, 9) reference q0 and length per element.
         dofs: (n_el, 8) global coordinate indices per element.
         n: number of global coordinates.
