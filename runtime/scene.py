@@ -23,6 +23,7 @@ from .errors import InputError
 from .geometry import MAX_HEADING, Arc, Pipe, Segment, Spline, Straight, build_pipe
 from .integrators import check_adaptive
 from .model import TERM_PARAMETERS, Parameters
+from .scene_points import points as _points
 from .scene_types import (  # noqa: F401 (re-exported with the others)
     Analysis,
     BifurcationAnalysis,
@@ -46,8 +47,8 @@ LENGTH_TOL = 1e-6
 #: Largest number of parameter values a bifurcation sweep may have.
 MAX_SWEEP_POINTS = 100_000
 
-_TOP_KEYS = ("title", "description", "geometry", "supports", "parameters", "physical",
-             "excitation", "analysis", "numerics")
+_TOP_KEYS = ("title", "description", "geometry", "supports", "points", "parameters",
+             "physical", "excitation", "analysis", "numerics")
 _SEGMENT_KEYS = {"straight": ("kind", "length", "elements"),
                  "arc": ("kind", "radius", "angle", "elements"),
                  "spline": ("kind", "points", "elements", "end_heading")}
@@ -448,13 +449,14 @@ def parse_scene(data: Mapping[str, Any], source: str | os.PathLike[str] | None =
         _check_unit_length(pipe, source)
         base_u = parameters.u
     supports, dofmap = _supports(top, pipe)
+    points = _points(top, pipe, parameters if physical else None)
     excitation = _excitation(top)
     ctx = {"u": base_u, "numerics": numerics, "excitation": excitation,
            "n_free": dofmap.n_free}
     analyses = _analyses(top, ctx)
     _integrator_used(top, numerics, analyses)
     return Scene(title, description, spec, pipe, supports, parameters, excitation, analyses,
-                 numerics, source)
+                 numerics, source, points=points)
 
 
 def load_scene(path: str | os.PathLike[str]) -> Scene:
