@@ -43,6 +43,7 @@ from .defaults import Numerics
 from .errors import InputError
 from .memory import SAFE_RAM_SHARE, memory_limit, physical_memory, size
 from .scene import (
+    AtlasAnalysis,
     BifurcationAnalysis,
     ContinuationAnalysis,
     ModesAnalysis,
@@ -194,12 +195,6 @@ def duration(seconds: float) -> str:
             value = seconds / size_
             return f"{value:.2g} {unit}" if value < 1e4 else f"{value:.1e} {unit}"
     return f"{seconds:.2g} s"
-
-
-
-
-
-
 
 
 # --------------------------------------------------------------------------- the model
@@ -358,6 +353,8 @@ def _analysis_costs(scene: Scene, mesh: _Mesh, names: Sequence[str]) -> list[Cos
             costs.append(Cost(name, t, mem, out, key, what))
         elif isinstance(a, BifurcationAnalysis):
             costs.append(_bifurcation_cost(scene, mesh, a, name, model_mem))
+        elif isinstance(a, AtlasAnalysis):
+            costs.append(_atlas_cost(scene, mesh, a, name, model_mem))
         elif isinstance(a, ContinuationAnalysis):
             costs.append(_continuation_cost(scene, mesh, a, name, model_mem))
     return costs
@@ -442,6 +439,16 @@ def _bifurcation_cost(scene: Scene, mesh: _Mesh, a: BifurcationAnalysis, name: s
     return Cost(name, t, mem, count * a.samples * 8.0, key,
                 f"{count} values of {a.parameter}, {steps:.3g} {num.integrator.upper()} steps"
                 f"{exponent} on {workers} workers", grows=key.endswith(".lyapunov_time"))
+
+
+def _atlas_cost(scene: Scene, mesh: _Mesh, a: AtlasAnalysis, name: str, mem: float) -> Cost:
+    """An atlas: its rows, each the sweep of x at its y (d0 as u: at the scene's omega)."""
+    point = a.point() if a.x != "d0" else replace(a.point(), parameter="u")
+    rows = [_bifurcation_cost(replace(scene, excitation=replace(scene.excitation, omega=y)) if
+            a.y == "omega" else scene, mesh, point, name, mem) for y in a.y_values()]
+    key = rows[0].key.replace(".step", ".x_step" if a.x_values().size >= len(rows) else ".y_step")
+    return Cost(name, sum(c.seconds for c in rows), max(c.memory for c in rows), sum(
+        c.output for c in rows), key, f"{len(rows)} rows, each {rows[0].what}", rows[0].grows)
 
 
 # --------------------------------------------------------------------------- interface

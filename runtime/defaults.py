@@ -23,7 +23,7 @@ to keep the unresolved axial modes quiet, while damping the resolved bending mot
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 # --------------------------------------------------------------------------- [numerics]
@@ -90,6 +90,12 @@ WARM_START = True
 RECORDS = ("x", "y")
 RECORD = "x"
 LYAPUNOV_TIME = 30.0
+#: [analysis.atlas]: the parameters an atlas may span (scene_types.ATLAS_AXES gives each its
+#: range and label: a model parameter joins the atlas there and here), and the per-point
+#: settings it shares with [analysis.bifurcation] (their defaults are the sweep's).
+ATLAS_PARAMETERS = ("u", "omega", "d0")
+ATLAS_POINT_KEYS = ("samples", "t_transient", "periods", "t_record", "sampling", "warm_start",
+                    "record", "perturb_tip", "lyapunov", "lyapunov_time")
 #: Initial tip displacement of the bifurcation sweeps (the paper's 0.001 along Y, sec. 3.3).
 SWEEP_PERTURBATION = (0.0, 0.001)
 #: [analysis.continuation]: the limit cycle in u (the default) from a scan to 12, followed to
@@ -358,6 +364,31 @@ OPTIONS: tuple[Option, ...] = (
            "Newton tolerance of every point (relative residual of the period map)", gt=0.0,
            lt=1e-2, when=_OMEGA),
 )
+
+
+
+def _atlas_options() -> tuple[Option, ...]:
+    """[analysis.atlas]: the grid (x inner, warm-started along it; y outer), then the
+    per-point keys of [analysis.bifurcation], the same entries under this table."""
+    grid = []
+    for axis, role in (("x", "inner parameter (each row warm-started along it)"),
+                       ("y", "outer parameter (one row per value)")):
+        grid += [
+            Option("analysis.atlas", axis, "string", REQUIRED, role, choices=ATLAS_PARAMETERS),
+            Option("analysis.atlas", f"{axis}_start", "number", REQUIRED, f"first {axis} value"),
+            Option("analysis.atlas", f"{axis}_stop", "number", REQUIRED,
+                   f"last {axis} value, always included", ge=f"{axis}_start",
+                   fix=f"give {axis}_stop >= {axis}_start = {{{axis}_start:g}} (an empty range "
+                       "has no point)"),
+            Option("analysis.atlas", f"{axis}_step", "number", REQUIRED, f"{axis} increment",
+                   gt=0.0),
+        ]
+    shared = [replace(o, table="analysis.atlas") for o in OPTIONS
+              if o.table == "analysis.bifurcation" and o.key in ATLAS_POINT_KEYS]
+    return (*grid, *shared)
+
+
+OPTIONS = OPTIONS + _atlas_options()
 
 _BY_NAME = {(o.table, o.key, o.when): o for o in OPTIONS}
 if len(_BY_NAME) != len(OPTIONS):

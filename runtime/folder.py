@@ -51,6 +51,9 @@ from .version import __version__
 #: lock held by the run writing into it, and the sweep checkpoints, which outlive runs (the
 #: folder analyses.bifurcation writes under its outdir).
 SUMMARY, LOCK_NAME, CHECKPOINTS = "summary.json", ".ancfpipe.lock", ".sweep-bifurcation"
+#: The analyses that sweep (sweeps.run_sweep): their checkpoints go to CHECKPOINTS, and the
+#: executor to them.
+SWEEPING = ("bifurcation", "atlas")
 
 
 def _write_json(path: Path, data: dict) -> None:
@@ -138,7 +141,7 @@ def _run_staged(scene: Scene, outdir: Path, staging: Path, names: Sequence[str],
                 progress: Callable[[str], None], reduced: bool, executor, model,
                 plots: bool = True) -> dict:
     """The analyses into ``staging``, then the commit of their files into ``outdir``."""
-    if "bifurcation" in names:  # its checkpoints live in outdir itself, across runs
+    if any(n in SWEEPING for n in names):  # checkpoints live in outdir itself, across runs
         (outdir / CHECKPOINTS).mkdir(exist_ok=True)
         os.symlink(os.path.join(os.pardir, CHECKPOINTS), staging / CHECKPOINTS)
     here, there = os.fspath(staging), os.fspath(outdir)
@@ -171,7 +174,7 @@ def _run_staged(scene: Scene, outdir: Path, staging: Path, names: Sequence[str],
         said(f"{name}: start")
         t0 = time.monotonic()
         try:
-            kwargs = {"executor": executor} if name == "bifurcation" else {}
+            kwargs = {"executor": executor} if name in SWEEPING else {}
             kwargs["plot"] = plots
             result, arrays, pngs = ANALYSES[name](scene, model, scene.analyses[name], staging,
                                                   said, **kwargs)

@@ -133,10 +133,25 @@ class ContinuationResult(AnalysisResult,
     ``bifurcations``."""
 
 
+@dataclass(frozen=True, eq=False)
+class AtlasResult(AnalysisResult, arrays=("x_values", "y_values", "classes", "class_code",
+                                          "peak_to_peak", "exponent", "evidence"),
+                  summary=("x", "y", "class_counts")):
+    """Two-parameter atlas: the axes ``x``, ``y`` and their ``x_values`` (nx,), ``y_values``
+    (ny,); per point (ny, nx) ``classes``, ``class_code``, ``peak_to_peak``, ``exponent``
+    and ``evidence`` (JSON text); ``samples`` one array per point in row order."""
+
+    @property
+    def samples(self) -> list[np.ndarray]:
+        """One array of samples per point, k = iy nx + ix (stored flat with offsets)."""
+        flat, off = self.arrays["samples_flat"], self.arrays["samples_offsets"]
+        return [flat[a:b] for a, b in itertools.pairwise(off)]
+
+
 RESULT_TYPES: dict[str, type[AnalysisResult]] = {
     "static": StaticResult, "modes": ModesResult, "stability": StabilityResult,
     "response": ResponseResult, "bifurcation": BifurcationResult,
-    "continuation": ContinuationResult,
+    "continuation": ContinuationResult, "atlas": AtlasResult,
 }
 
 

@@ -24,7 +24,9 @@ from .geometry import MAX_HEADING, Arc, Pipe, Segment, Straight, build_pipe
 from .integrators import check_adaptive
 from .model import TERM_PARAMETERS, Parameters
 from .scene_types import (  # noqa: F401 (re-exported with the others)
+    ATLAS_AXES,
     Analysis,
+    AtlasAnalysis,
     BifurcationAnalysis,
     ContinuationAnalysis,
     Excitation,
@@ -50,7 +52,8 @@ _TOP_KEYS = ("title", "description", "geometry", "supports", "parameters", "phys
              "excitation", "analysis", "numerics")
 _SEGMENT_KEYS = {"straight": ("kind", "length", "elements"),
                  "arc": ("kind", "radius", "angle", "elements")}
-_ANALYSES = ("static", "modes", "stability", "response", "bifurcation", "continuation")
+_ANALYSES = ("static", "modes", "stability", "response", "bifurcation", "continuation",
+             "atlas")
 
 
 # --------------------------------------------------------------------------- sections
@@ -178,7 +181,7 @@ def _numerics(top: _Table) -> Numerics:
 #: The analyses that integrate in time with numerics.integrator (and its tolerance); the
 #: continuations shoot on the RK4 period map, whose exact derivative (the variational
 #: equations) their Newton needs, and the others do not integrate.
-INTEGRATING = ("response", "bifurcation")
+INTEGRATING = ("response", "bifurcation", "atlas")
 
 
 def _integrator_used(top: _Table, numerics: Numerics, analyses: Mapping[str, Analysis]) -> None:
@@ -307,18 +310,61 @@ def _bifurcation(t: _Table, ctx: dict) -> BifurcationAnalysis:
         count = _sweep_count(start, stop, step) if span < 1e15 else f"{span:.3g}"
         raise t.error("step", f"gives {count} parameter values",
                       f"use a step that gives at most {MAX_SWEEP_POINTS} values")
-    sampling = t.get("sampling", "stroboscopic" if forced else "peaks")
-    if sampling == "stroboscopic" and not forced:
-        raise t.error("sampling", "stroboscopic sampling needs a forcing period",
-                      "add an [excitation] table or use sampling = \"peaks\"")
+    point = _point_settings(t, forced)
     return BifurcationAnalysis(
-        parameter=parameter, start=start, stop=stop, step=step,
-        **{key: t.get(key) for key in ("samples", "t_transient", "periods", "t_record")},
-        sampling=sampling,
-        **{key: t.get(key) for key in ("warm_start", "record", "perturb_tip", "lyapunov",
-                                       "lyapunov_time")},
-        poincare_at=_sweep_values_at(t, "poincare_at", start, stop, sampling),
+        parameter=parameter, start=start, stop=stop, step=step, **point,
+        poincare_at=_sweep_values_at(t, "poincare_at", start, stop, point["sampling"]),
     )
+
+
+def _point_settings(t: _Table, forced: bool) -> dict:
+    """The per-point keys of a sweep (defaults.ATLAS_POINT_KEYS), read in their order:
+    [analysis.bifurcation]'s and [analysis.atlas]'s alike."""
+    point = {}
+    for key in D.ATLAS_POINT_KEYS:
+        if key == "sampling":
+            point[key] = t.get("sampling", "stroboscopic" if forced else "peaks")
+            if point[key] == "stroboscopic" and not forced:
+                raise t.error("sampling", "stroboscopic sampling needs a forcing period",
+                              "add an [excitation] table or use sampling = \"peaks\"")
+        else:
+            point[key] = t.get(key)
+    return point
+
+
+def _atlas(t: _Table, ctx: dict) -> AtlasAnalysis:
+    """[analysis.atlas]: two different parameters of ATLAS_AXES, each a range in its bounds,
+    at most MAX_SWEEP_POINTS points in all; the per-point keys as [analysis.bifurcation]'s."""
+    _exponent_keys(t)
+    names = ", ".join(ATLAS_AXES)
+    grid: dict = {}
+    for axis in ("x", "y"):
+        name = t.get(axis)
+        if axis == "y" and name == grid["x"]:
+            raise t.error("y", f"is the same parameter as x = {name!r}",
+                          f"give the two axes different parameters of: {names}")
+        bound = ATLAS_AXES[name]
+        start = t.get(f"{axis}_start")
+        if (bound.gt is not None and not start > bound.gt) or (bound.ge is not None
+                                                               and not start >= bound.ge):
+            rel = f"> {bound.gt:g}" if bound.gt is not None else f">= {bound.ge:g}"
+            raise t.error(f"{axis}_start", f"{name} (the {bound.meaning}) must be {rel}, got "
+                          f"{start:g}", f"give {axis}_start {rel}")
+        grid.update({axis: name, f"{axis}_start": start, f"{axis}_stop": t.get(f"{axis}_stop"),
+                     f"{axis}_step": t.get(f"{axis}_step")})
+    if ctx["excitation"] is None:
+        raise t.error("x", "an atlas needs an [excitation] table (omega and d0 are its "
+                      "parameters, and every atlas spans one of them)",
+                      "add [excitation] with d0, omega and direction")
+    counts = {axis: grid[f"{axis}_stop"] - grid[f"{axis}_start"] for axis in ("x", "y")}
+    counts = {axis: (_sweep_count(grid[f"{axis}_start"], grid[f"{axis}_stop"],
+                                  grid[f"{axis}_step"]) if span / grid[f"{axis}_step"] < 1e15
+                     else math.inf) for axis, span in counts.items()}
+    if counts["x"] * counts["y"] > MAX_SWEEP_POINTS:
+        axis = max(counts, key=lambda k: counts[k])
+        raise t.error(f"{axis}_step", f"gives {counts['x']:g} x {counts['y']:g} points",
+                      f"use steps that give at most {MAX_SWEEP_POINTS} points in all")
+    return AtlasAnalysis(**grid, **_point_settings(t, True))
 
 
 def _sweep_values_at(t: _Table, key: str, start: float, stop: float,
@@ -397,6 +443,7 @@ _PARSERS = {
     "response": _response,
     "bifurcation": _bifurcation,
     "continuation": _continuation,
+    "atlas": _atlas,
 }
 
 
@@ -516,7 +563,8 @@ def mesh_warnings(scene: Scene) -> list[str]:
     warnings = []
     scans = [f"analysis.{name}" for name, a in scene.analyses.items()
              if isinstance(a, StabilityAnalysis)
-             or (isinstance(a, BifurcationAnalysis) and a.parameter == "u")]
+             or (isinstance(a, BifurcationAnalysis) and a.parameter == "u")
+             or (isinstance(a, AtlasAnalysis) and "u" in (a.x, a.y))]
     if scans and n < MIN_ELEMENTS_STABILITY:
         warnings.append(
             f"{' and '.join(scans)}: the mesh has {elements}; finding flutter needs at least "

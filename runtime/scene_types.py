@@ -22,7 +22,10 @@ from .supports import DofMap, Support, build_dofmap
 from .units import Dimensionless, Physical, to_dimensionless
 
 __all__ = [
+    "ATLAS_AXES",
     "Analysis",
+    "AtlasAnalysis",
+    "AtlasAxis",
     "BifurcationAnalysis",
     "ContinuationAnalysis",
     "Excitation",
@@ -233,8 +236,86 @@ class ContinuationAnalysis:
     tol: float = D.CYCLE_TOL
 
 
+@dataclass(frozen=True)
+class AtlasAxis:
+    """A parameter an atlas may span: its lower bound and the label of its axis.
+
+    Attributes:
+        name: The parameter's generated name (model.Parameters), e.g. "omega".
+        label: Mathtext label of the axis.
+        gt, ge: Lower bound of its values (exclusive, inclusive), or None.
+        meaning: What it is, for messages.
+    """
+
+    name: str
+    label: str
+    gt: float | None
+    ge: float | None
+    meaning: str
+
+
+#: The parameters an atlas may span, one row each (defaults.ATLAS_PARAMETERS names them): u
+#: moves the equilibrium (continued to it, sweep_point), omega and d0 the excitation only.
+ATLAS_AXES = {a.name: a for a in (
+    AtlasAxis("u", "$u$", None, None, "flow velocity"),
+    AtlasAxis("omega", r"$\omega$", 0.0, None, "forcing frequency"),
+    AtlasAxis("d0", "$d_0$", None, 0.0, "base excitation amplitude"),
+)}
+if tuple(ATLAS_AXES) != D.ATLAS_PARAMETERS:
+    raise ValueError("scene_types.ATLAS_AXES and defaults.ATLAS_PARAMETERS differ")
+
+
+@dataclass(frozen=True)
+class AtlasAnalysis:
+    """A two-parameter atlas: a grid of x (inner) by y (outer) values, each point a sweep
+    point of [analysis.bifurcation] (classified, sampled), each row warm-started along x.
+
+    Attributes:
+        x, y: The parameters of the axes (ATLAS_AXES), different.
+        x_start, x_stop, x_step: The x values (as BifurcationAnalysis.values: stop included).
+        y_start, y_stop, y_step: The y values, likewise.
+
+    The per-point settings after them are BifurcationAnalysis's, with its defaults.
+    """
+
+    x: str
+    x_start: float
+    x_stop: float
+    x_step: float
+    y: str
+    y_start: float
+    y_stop: float
+    y_step: float
+    _: KW_ONLY
+    samples: int = D.SWEEP_SAMPLES
+    t_transient: float = D.SWEEP_T_TRANSIENT
+    periods: int = D.SWEEP_PERIODS
+    t_record: float = D.SWEEP_T_RECORD
+    sampling: str
+    warm_start: bool = D.WARM_START
+    record: str = D.RECORD
+    perturb_tip: tuple[float, float] | None = None
+    lyapunov: bool = D.LYAPUNOV
+    lyapunov_time: float = D.LYAPUNOV_TIME
+
+    def x_values(self) -> np.ndarray:
+        """The x values, x_start .. x_stop (stop included, as BifurcationAnalysis.values)."""
+        return _sweep_values(self.x_start, self.x_stop, self.x_step)
+
+    def y_values(self) -> np.ndarray:
+        """The y values, y_start .. y_stop (stop included)."""
+        return _sweep_values(self.y_start, self.y_stop, self.y_step)
+
+    def point(self) -> BifurcationAnalysis:
+        """The per-point settings as the sweep of the inner parameter that sweep_point
+        computes: a u sweep along x = "u", else an omega sweep (at the point's d0)."""
+        return BifurcationAnalysis(
+            "u" if self.x == "u" else "omega", self.x_start, self.x_stop, self.x_step,
+            **{key: getattr(self, key) for key in D.ATLAS_POINT_KEYS})
+
+
 Analysis = Union[StaticAnalysis, ModesAnalysis, StabilityAnalysis, ResponseAnalysis,
-                 BifurcationAnalysis, ContinuationAnalysis]
+                 BifurcationAnalysis, ContinuationAnalysis, AtlasAnalysis]
 
 
 @dataclass(frozen=True, eq=False)
@@ -328,6 +409,8 @@ def needs_flow(scene: Scene) -> bool:
         if isinstance(a, StabilityAnalysis):
             return True
         if isinstance(a, BifurcationAnalysis) and (a.parameter == "u" or base_u != 0.0):
+            return True
+        if isinstance(a, AtlasAnalysis) and ("u" in (a.x, a.y) or base_u != 0.0):
             return True
         if isinstance(a, StaticAnalysis) and any(u != 0.0 for u in a.u):
             return True

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: MIT
 """The analyses of a scene, one module each: static, modes, stability, response,
-bifurcation and continuation.
+bifurcation, continuation and atlas.
 
 Each analysis is a module with ``run(scene, model, analysis, outdir, progress, *, plot=True)``
 returning ``(summary, arrays, plots)``: a JSON-ready dict with its ``error`` entry (built
@@ -22,7 +22,7 @@ from .common import Result
 from .preflight import preflight
 
 #: The analyses, as in the scene's [analysis.*] tables: each a module of this package.
-NAMES = ("static", "modes", "stability", "response", "bifurcation", "continuation")
+NAMES = ("static", "modes", "stability", "response", "bifurcation", "continuation", "atlas")
 
 
 class _Analyses(Mapping):

@@ -7,7 +7,13 @@ from .. import budget
 from ..classify import RENORMS
 from ..errors import InputError
 from ..model import Model
-from ..scene_types import BifurcationAnalysis, ResponseAnalysis, Scene, StabilityAnalysis
+from ..scene_types import (
+    AtlasAnalysis,
+    BifurcationAnalysis,
+    ResponseAnalysis,
+    Scene,
+    StabilityAnalysis,
+)
 from .common import scene_u, tip_is_free
 from .keys import _dt_field, _step, scene_keys
 
@@ -33,7 +39,7 @@ def preflight(scene: Scene, model: Model) -> None:
         if isinstance(a, StabilityAnalysis) and a.u_min < 0:
             raise InputError(f"{field}.u_min", f"must be >= 0, got {a.u_min!r}",
                              "the scan starts from the static path at u = 0; give u_min >= 0", src)
-        if isinstance(a, (ResponseAnalysis, BifurcationAnalysis)) and a.lyapunov:
+        if isinstance(a, (ResponseAnalysis, BifurcationAnalysis, AtlasAnalysis)) and a.lyapunov:
             _exponent_time(scene, a, field)
         if isinstance(a, ResponseAnalysis):
             if any(a.perturb_tip) and not tip_is_free(model):
@@ -41,7 +47,7 @@ def preflight(scene: Scene, model: Model) -> None:
                                  "perturb a free end, or leave perturb_tip out", src)
             dt = a.dt
             key = _dt_field(scene, dt, f"{field}.dt")
-        elif isinstance(a, BifurcationAnalysis):
+        elif isinstance(a, (BifurcationAnalysis, AtlasAnalysis)):
             dt, key = scene.numerics.dt, "numerics.dt"
         else:
             continue
@@ -54,7 +60,8 @@ def preflight(scene: Scene, model: Model) -> None:
 RENORM_STEPS = 4
 
 
-def _exponent_time(scene: Scene, a: ResponseAnalysis | BifurcationAnalysis, field: str) -> None:
+def _exponent_time(scene: Scene, a: ResponseAnalysis | BifurcationAnalysis | AtlasAnalysis,
+                   field: str) -> None:
     """Refuse an exponent's time (``lyapunov_time``, for a response by default its record)
     that holds fewer than classify.RENORMS re-orthonormalisations of RENORM_STEPS RK4 steps
     (at budget.rk4_step's estimate of the step): the batch means need them."""
