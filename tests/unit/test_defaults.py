@@ -106,7 +106,7 @@ def test_docs_document_no_other_key():
     extra = [name for name in ROWS if name[0] in D.TABLES and name not in entries]
     assert not extra, f"docs/scenes.md documents keys the table does not have: {extra}"
     assert set(D.TABLES) == {"numerics"} | {f"analysis.{a}" for a in (
-        "static", "modes", "stability", "response", "bifurcation", "continuation")}
+        "static", "modes", "stability", "response", "bifurcation", "continuation", "atlas")}
 
 
 # --------------------------------------------------------------------------- the parser
@@ -132,7 +132,7 @@ def scene_data(opt: D.Option, table: dict) -> dict:
 
 
 def _forced(opt: D.Option) -> bool:
-    return opt.when == _OMEGA or opt.key == "sampling"
+    return opt.when == _OMEGA or opt.key == "sampling" or opt.table == "analysis.atlas"
 
 
 def minimal(opt: D.Option) -> dict:
@@ -147,6 +147,8 @@ def minimal(opt: D.Option) -> dict:
         "analysis.bifurcation": {"parameter": "omega" if opt.when == _OMEGA else "u", **sweep},
         "analysis.continuation": ({"parameter": "omega", "start": 14.0, "stop": 24.0,
                                    "step": 1.0} if opt.when == _OMEGA else {}),
+        "analysis.atlas": {"x": "omega", "x_start": 20.0, "x_stop": 21.0, "x_step": 1.0,
+                           "y": "u", "y_start": 4.0, "y_stop": 5.0, "y_step": 1.0},
     }[opt.table]
 
 
@@ -194,6 +196,8 @@ INSIDE_NEEDS = {"numerics.tolerance": {"integrator": "genalpha"},
                 "analysis.response.lyapunov_time": {"lyapunov": True},
                 "analysis.bifurcation.lyapunov_time": {"lyapunov": True},
                 "analysis.bifurcation.step": {"stop": 1.0},
+                "analysis.atlas.lyapunov_time": {"lyapunov": True},
+                "analysis.atlas.x_step": {"x_stop": 20.0}, "analysis.atlas.y_step": {"y_stop": 4.0},
                 f"analysis.continuation.max_points[{_U}]": {"eps": [0.2, 0.4]}}
 
 
@@ -250,7 +254,8 @@ SPECS = {"numerics": D.Numerics, "analysis.static": scene_types.StaticAnalysis,
          "analysis.stability": scene_types.StabilityAnalysis,
          "analysis.response": scene_types.ResponseAnalysis,
          "analysis.bifurcation": scene_types.BifurcationAnalysis,
-         "analysis.continuation": scene_types.ContinuationAnalysis}
+         "analysis.continuation": scene_types.ContinuationAnalysis,
+         "analysis.atlas": scene_types.AtlasAnalysis}
 #: Fields without a default although the table has one: a field without one follows them.
 NO_FIELD_DEFAULT = {"analysis.stability.u_min", "analysis.response.record_from",
                     "analysis.response.perturb_tip"}

@@ -180,6 +180,8 @@ EXEMPT = {
     "analyses.sweep_point.point_class": "takes the worker's own model (sweep_point.worker_model)",
     **{f"analyses.{name}.run": "scene-level (the analyses test)"
        for name in ("static", "modes", "stability", "response", "bifurcation", "continuation")},
+    "analyses.atlas.run": "scene-level, forced (tests/integration/test_atlas.py: the scene's "
+                          "model as it was after the atlas)",
 }
 
 
