@@ -7,7 +7,13 @@ from __future__ import annotations
 from dataclasses import replace
 from types import MappingProxyType
 
-from .scene_types import BifurcationAnalysis, ResponseAnalysis, Scene, StabilityAnalysis
+from .scene_types import (
+    AtlasAnalysis,
+    BifurcationAnalysis,
+    ResponseAnalysis,
+    Scene,
+    StabilityAnalysis,
+)
 
 #: --reduced: time-integration budgets of the smoke-test variant of a scene.
 REDUCED_T_END = 2.0
@@ -24,7 +30,8 @@ REDUCED_U_STEP = 0.5
 def reduce(scene: Scene) -> Scene:
     """A reduced-resolution variant of any scene for smoke tests; geometry and mesh are kept.
 
-    Bifurcation: 3 values spanning the range, short transient and record. Response: t_end
+    Bifurcation: 3 values spanning the range, short transient and record; an atlas likewise
+    with 3 x values by 2 y values (its ends). Response: t_end
     cut to REDUCED_T_END, record_from scaled alike. Stability: u_step REDUCED_U_STEP and
     tol 1e-2. Static and modes are cheap and unchanged.
     """
@@ -35,6 +42,15 @@ def reduce(scene: Scene) -> Scene:
             strobe = a.sampling == "stroboscopic"
             a = replace(
                 a, step=span / 2.0 if span > 0 else a.step, periods=1,
+                t_transient=0.0 if strobe else min(a.t_transient, REDUCED_TRANSIENT),
+                t_record=min(a.t_record, REDUCED_RECORD),
+                samples=min(a.samples, REDUCED_SAMPLES if strobe else REDUCED_PEAKS))
+        elif isinstance(a, AtlasAnalysis):
+            strobe = a.sampling == "stroboscopic"
+            x_span, y_span = a.x_stop - a.x_start, a.y_stop - a.y_start
+            a = replace(
+                a, x_step=x_span / 2.0 if x_span > 0 else a.x_step,
+                y_step=y_span if y_span > 0 else a.y_step, periods=1,
                 t_transient=0.0 if strobe else min(a.t_transient, REDUCED_TRANSIENT),
                 t_record=min(a.t_record, REDUCED_RECORD),
                 samples=min(a.samples, REDUCED_SAMPLES if strobe else REDUCED_PEAKS))
