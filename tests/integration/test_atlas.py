@@ -41,6 +41,14 @@ step = 30.0
 """ + POINT
 
 
+def atlas_table(x: str, xs: tuple, y: str, ys: tuple) -> str:
+    """An [analysis.atlas] of x over xs = (start, stop, step) by y over ys, POINT settings."""
+    keys = [f'{x!r}'.replace("'", '"')] + [repr(v) for v in xs]
+    keys += [f'{y!r}'.replace("'", '"')] + [repr(v) for v in ys]
+    names = ["x", "x_start", "x_stop", "x_step", "y", "y_start", "y_stop", "y_step"]
+    return "[analysis.atlas]\n" + "".join(f"{k} = {v}\n" for k, v in zip(names, keys)) + POINT
+
+
 def scene_of(text: str, per: int = 1, u: float = 5.0):
     return parse_scene(tomllib.loads(forced_l_pipe(per, 0.05, 20.0, u) + text), "atlas.toml")
 
@@ -160,20 +168,14 @@ def test_a_d0_axis_and_a_u_axis(tmp_path):
     the omega sweep's first value does: omega = 20 equals it bit for bit. x = u (4.5, 5) by
     y = omega (20): the row is the one-chunk u sweep at omega = 20 (the statics continued
     from the neighbour's equilibrium, the motion from its final state): equal bit for bit."""
-    d0 = scene_of(ATLAS.replace('x = "omega"', 'x = "d0"').replace("x_start = 20.0", "x_start = 0.05")
-                  .replace("x_stop = 80.0", "x_stop = 0.05").replace('y = "u"', 'y = "omega"')
-                  .replace("y_start = 4.0", "y_start = 20.0").replace("y_stop = 6.0", "y_stop = 50.0")
-                  .replace("y_step = 1.0", "y_step = 30.0") + SWEEP.replace("stop = 80.0",
-                                                                           "stop = 20.0"))
+    d0 = scene_of(atlas_table("d0", (0.05, 0.05, 1.0), "omega", (20.0, 50.0, 30.0))
+                  + SWEEP.replace("stop = 80.0", "stop = 20.0"))
     _, arrays, _ = atlas.run(d0, d0.model(), d0.analyses["atlas"], tmp_path / "d0", plot=False)
     _, sweep = sweep_of(d0, tmp_path)
     assert arrays["classes"].shape == (2, 1)
     assert np.array_equal(points_of(arrays)[0], sweep[0])
     assert not np.array_equal(points_of(arrays)[1], sweep[0])  # omega = 50 is another motion
-    text = (ATLAS.replace('x = "omega"', 'x = "u"').replace("x_start = 20.0", "x_start = 4.5")
-            .replace("x_stop = 80.0", "x_stop = 5.0").replace("x_step = 30.0", "x_step = 0.5")
-            .replace('y = "u"', 'y = "omega"').replace("y_start = 4.0", "y_start = 20.0")
-            .replace("y_stop = 6.0", "y_stop = 20.0"))
+    text = atlas_table("u", (4.5, 5.0, 0.5), "omega", (20.0, 20.0, 1.0))
     sweep_u = SWEEP.replace('"omega"', '"u"').replace("start = 20.0", "start = 4.5").replace(
         "stop = 80.0", "stop = 5.0").replace("step = 30.0", "step = 0.5")
     u = scene_of(text + sweep_u)
