@@ -73,12 +73,13 @@ def point_values(spec: AtlasSpec, index: int) -> dict[str, float]:
 def point_spec(spec: AtlasSpec, index: int) -> tuple[PointSpec, float]:
     """The sweep point of grid point ``index`` and the value it is called with: the x value
     for x = "u" or "omega"; omega for x = "d0" (the point's d0 then is in its parameters).
-    The worker's model is cached by token: one per (omega, d0) pair of a u row, one per d0."""
+    The worker's model is cached by token, which names what the sweep point takes from it
+    (sweep_point._sampled sets u and, in an omega sweep, omega): d0, and omega along u."""
     iy = int(index) // spec.x_values.size
     values = point_values(spec, index)
     b = spec.base
     params = b.params.replace(**values)
-    token = f"{b.token}/omega={params.omega!r}/d0={params.d0!r}"
+    token = f"{b.token}/d0={params.d0!r}" + (f"/omega={params.omega!r}" if spec.x == "u" else "")
     sp = replace(b, token=token, params=params, q_eq=spec.row_q_eq[iy])
     return sp, values["u"] if spec.x == "u" else params.omega
 

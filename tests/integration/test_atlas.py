@@ -215,3 +215,22 @@ def test_an_atlas_needs_an_excitation_and_a_budget():
         budget.check(big)
     assert info.value.field == "analysis.atlas.x_step", str(info.value)
     assert math.isfinite(budget.estimate(big).seconds)
+
+
+def test_the_error_estimate_against_a_finer_step(tmp_path):
+    """numerics.error_estimate on a one-point atlas (omega = 50, u = 5, period-1, cold start):
+    the samples' error estimate (runs at the atlas's RK4 step h and h / 2, Richardson with
+    p = 4) against the true error, the difference from the same point run at h / 4 as a
+    one-value [analysis.bifurcation] (error 256 times smaller): within a factor 3 (measured:
+    estimate 1.51e-5, true 1.36e-5 at h = 8.0e-4)."""
+    grid = atlas_table("omega", (50.0, 50.0, 1.0), "u", (5.0, 5.0, 1.0))
+    scene = scene_of(grid + "[numerics]\nerror_estimate = true\n")
+    summary, arrays, _ = atlas.run(scene, scene.model(), scene.analyses["atlas"], tmp_path / "a",
+                                   plot=False)
+    err = summary["error"]
+    assert arrays["classes"].tolist() == [["period-1"]] and err["at"] == {"omega": 50.0, "u": 5.0}
+    fine = scene_of(SWEEP.replace("start = 20.0", "start = 50.0").replace("stop = 80.0",
+                    "stop = 50.0") + f"[numerics]\ndt = {err['dt'] / 4!r}\n")
+    _, ref = sweep_of(fine, tmp_path)
+    true = float(np.abs(points_of(arrays)[0] - ref[0]).max())
+    assert 0 < true / 3 < err["samples"] < 3 * true, (err["samples"], true)
