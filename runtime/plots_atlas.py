@@ -17,6 +17,16 @@ from .plots import class_colour
 
 #: Legend order of the classes: period-n by n, then the motions without a period.
 _LAST = ("quasi-periodic", "chaotic", "unresolved")
+#: Periods 5 to 8, which plots.class_colour draws alike, told apart on a map.
+_HIGH_PERIODS = ("tab:brown", "tab:olive", "rosybrown", "maroon")
+
+
+def _colour(name: str) -> str:
+    """plots.class_colour, but a colour of its own for each period 5 .. 8."""
+    match = re.fullmatch(r"period-(\d+)", name)
+    if match and 5 <= int(match.group(1)) <= 4 + len(_HIGH_PERIODS):
+        return _HIGH_PERIODS[int(match.group(1)) - 5]
+    return class_colour(name)
 
 
 def _class_order(name: str) -> tuple[int, int]:
@@ -63,7 +73,8 @@ def _draw_lines(ax, lines: Sequence[dict]) -> None:
 def class_map(path: PathLike, x: np.ndarray, y: np.ndarray, classes: np.ndarray,
               xlabel: str, ylabel: str, *, title: str = "", lines: Sequence[dict] = (),
               dpi: int = 150) -> Path:
-    """The class of every grid point as a coloured cell (plots.class_colour), with a legend
+    """The class of every grid point as a coloured cell (plots.class_colour; periods 5 to 8
+    each a colour of its own), with a legend
     giving each class and its number of points; the paper's sweeps as lines.
 
     Args:
@@ -83,7 +94,7 @@ def class_map(path: PathLike, x: np.ndarray, y: np.ndarray, classes: np.ndarray,
     code = np.vectorize(kinds.index)(names) if names.size else names
     fig = _new_figure(6.4, 4.6)
     ax = fig.add_subplot()
-    cmap = ListedColormap([class_colour(k) for k in kinds])
+    cmap = ListedColormap([_colour(k) for k in kinds])
     ax.pcolormesh(_edges(x), _edges(y), code, cmap=cmap, vmin=-0.5, vmax=len(kinds) - 0.5,
                   shading="flat", edgecolors="face", linewidth=0)
     _draw_lines(ax, lines)
@@ -91,7 +102,7 @@ def class_map(path: PathLike, x: np.ndarray, y: np.ndarray, classes: np.ndarray,
     ax.set_ylabel(ylabel)
     if title:
         ax.set_title(title)
-    handles = [Patch(color=class_colour(k), label=f"{k} ({int(np.sum(names == k))})")
+    handles = [Patch(color=_colour(k), label=f"{k} ({int(np.sum(names == k))})")
                for k in kinds]
     fig.legend(handles=handles, loc="outside right center", fontsize=7,
                title="class (points)", title_fontsize=7)
