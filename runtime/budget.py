@@ -31,7 +31,6 @@ most a few minutes each). Lyapunov exponents cost RK4 steps with their tangent
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from types import MappingProxyType
@@ -39,6 +38,7 @@ from types import MappingProxyType
 import numpy as np
 
 from . import defaults as D
+from . import pool as pools
 from .defaults import Numerics
 from .errors import InputError
 from .memory import SAFE_RAM_SHARE, memory_limit, physical_memory, size
@@ -426,7 +426,7 @@ def _bifurcation_cost(scene: Scene, mesh: _Mesh, a: BifurcationAnalysis, name: s
         dt = _dt(scene, mesh, num.dt, None)
         recorded = max(3, math.ceil(a.t_record / dt))
         steps = count * (math.ceil(a.t_transient / dt) + recorded)
-    workers = max(1, min(os.cpu_count() or 1, count))
+    workers = max(1, min(pools.available(), count))  # the current executor's (--dask)
     per_point = mesh.spectrum() + (TANGENTS_PER_STEP * mesh.tangent() if a.parameter == "u"
                                    else 0.0)
     key = f"analysis.{name}.step"

@@ -3,16 +3,25 @@
 
 It parses the arguments, calls the library and prints; everything else is the library's.
 ``ancfpipe run SCENE.toml [-o DIR] [--json] [--no-plots] [--error-estimate] [--reduced]
-[--allow-large] [--analyses NAMES]`` validates the scene, refuses what cannot finish
-(budget.check; ``--allow-large`` lets through a run estimated at over an hour, never one
-that exceeds the memory), runs its analyses in file order and writes into DIR (default
+[--allow-large] [--analyses NAMES] [--dask ADDRESS | --dask local:N]`` validates the
+scene, refuses what cannot finish (budget.check; ``--allow-large`` lets through a run
+estimated at over an hour, never one that exceeds the memory), runs its analyses in file
+order and writes into DIR (default
 ``out/<scene stem>``) by folder.run_scene, whose docstring says what the folder holds and
 how it is written; ``--error-estimate`` makes the expensive error estimates whatever
 ``numerics.error_estimate`` says (docs/scenes.md, "Errors in summary.json"); ``--reduced``
-runs reduced.reduce's variant of the scene.
+runs reduced.reduce's variant of the scene; ``--dask`` sends the sweeps' chunks to a
+dask.distributed cluster (a running scheduler's address, or ``local:N`` workers started and
+stopped here: ancfpipe.cluster; docs/scaling.md), the whole run being made with it as the
+current executor (pool.using), so every analysis whose points go through sweeps.run_sweep
+uses it; checkpoints, resume and the output folder are those of the process pool.
 
-Progress goes to stderr; ``--json`` prints the summary as one JSON object on stdout and
-nothing else; on failure the object is ``{"error": {"kind", "key", "message", "exit"}}``.
+Progress goes to stderr: before the first point the cost model's estimate of the whole run
+on the workers available (budget.estimate), then the analyses' lines and, for sweeps and
+continuations, a bar with points done, rate and ETA (progress.Bar; a plain line every few
+seconds when stderr is not a terminal); ``-q`` silences all of it. ``--json`` prints the
+summary as one JSON object on stdout and nothing else; on failure the object is
+``{"error": {"kind", "key", "message", "exit"}}``.
 Exit status: 0 success, 1 computation failure (Newton, blow-up), 2 bad input (the scene, an
 option, a time step above the RK4 limit, an output folder that cannot be written), 130
 interrupted, each with a one-line message on stderr.
@@ -24,14 +33,17 @@ interrupted, each with a one-line message on stderr.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import replace
 from pathlib import Path
 
-from . import budget, scenes
+from . import budget, cluster, scenes
+from . import pool as pools
+from . import progress as bars
 from .analyses import ANALYSES, preflight, selected
 from .errors import ComputationError, InputError
 from .folder import check_output_folder, message, run_scene
@@ -51,8 +63,23 @@ class _Progress:
 
     def __call__(self, message: str) -> None:
         if not self.quiet:
-            print(f"ancfpipe [{time.monotonic() - self.t0:7.1f} s] {message}", file=sys.stderr,
-                  flush=True)
+            bars.echo(f"ancfpipe [{time.monotonic() - self.t0:7.1f} s] {message}")
+
+
+@contextlib.contextmanager
+def _executor(spec: str | None, progress: _Progress) -> Iterator[None]:
+    """The run's executor (``--dask``: cluster.executor, closed after), made current."""
+    if spec is None:
+        yield
+        return
+    with cluster.executor(spec) as ex, pools.using(ex):
+        progress(f"sweeps on {ex.describe()}")
+        yield
+
+
+def _bars(quiet: bool) -> contextlib.AbstractContextManager:
+    """The progress bars on stderr, unless ``-q``."""
+    return contextlib.nullcontext() if quiet else bars.showing(sys.stderr)
 
 
 def _names(text: str | None) -> list[str] | None:
@@ -89,15 +116,20 @@ def _cmd_run(args: argparse.Namespace) -> int:
         scene = replace(scene, numerics=replace(scene.numerics, error_estimate=True))
     names = selected(scene, _names(args.analyses), "--analyses")
     outdir = Path(args.output) if args.output else Path("out") / Path(args.scene).stem
-    budget.check(scene, args.allow_large, names, _Progress(quiet=args.quiet))
-    model = scene.model()
-    preflight(scene, model)  # everything refusable is refused before any output
+    if args.dask is not None:  # a bad spec or a missing distributed: before any work
+        cluster.parse(args.dask)
+        cluster.installed()
     progress = _Progress(quiet=args.quiet)
-    progress(f"{scene.title}: {', '.join(names) or 'no analyses'}"
-             + (" (reduced)" if args.reduced else "")
-             + (", no plots (--no-plots)" if args.no_plots else ""))
-    summary = run_scene(scene, outdir, names, progress, reduced=args.reduced, model=model,
-                        plots=not args.no_plots)
+    with _executor(args.dask, progress), _bars(args.quiet):
+        estimate = budget.check(scene, args.allow_large, names)
+        progress(f"cost estimate on {pools.available()} workers: {estimate.line()}")
+        model = scene.model()
+        preflight(scene, model)  # everything refusable is refused before any output
+        progress(f"{scene.title}: {', '.join(names) or 'no analyses'}"
+                 + (" (reduced)" if args.reduced else "")
+                 + (", no plots (--no-plots)" if args.no_plots else ""))
+        summary = run_scene(scene, outdir, names, progress, reduced=args.reduced,
+                            model=model, plots=not args.no_plots)
     progress(f"finished in {summary['wall_time']['total']:.1f} s; files written:")
     if not args.quiet:
         for name in summary["files"]:
@@ -191,7 +223,12 @@ def _parser() -> argparse.ArgumentParser:
                      help="reduced-resolution variant for smoke tests")
     run.add_argument("--analyses", metavar="NAMES",
                      help="comma-separated subset: " + ",".join(ANALYSES))
-    run.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+    run.add_argument("-q", "--quiet", action="store_true",
+                     help="no progress lines, no progress bar")
+    run.add_argument("--dask", metavar="ADDRESS",
+                     help="run the sweeps' chunks on a Dask cluster: a running scheduler's "
+                          "address (tcp://host:8786), or local:N to start N local workers "
+                          "(needs " + cluster.INSTALL + "; docs/scaling.md)")
     run.add_argument("--allow-large", action="store_true",
                      help="run even if the estimated time exceeds 1 hour (never beyond memory)")
     run.set_defaults(func=_cmd_run)

@@ -5,16 +5,59 @@ sweeps.run_sweep owns such a pool when no executor is given (os.cpu_count() work
 most, one per chunk) and shuts it down when the sweep ends; on an error or an interrupt it
 ends the workers at once (``end``: their points in progress are dropped, the finished ones
 are on disk), so that nothing of the run writes afterwards. A caller may pass any
-concurrent.futures executor instead.
+concurrent.futures executor instead, or make one the current executor for a whole block
+(``with pool.using(executor): ...``, e.g. the command line's ``--dask``): every sweep run in
+it that is given no executor of its own (``sweeps.run_sweep(executor=None)``) sends its
+chunks there. An executor may carry ``_max_workers`` (its parallel slots; the number of
+chunks follows it) and ``end()`` (stop its workers at once on an interrupt, as ``end`` does
+for the owned pool).
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import ctypes
 import os
 import signal
 import sys
+from collections.abc import Iterator
+
+#: The executor made current by ``using`` (None: sweeps own a process pool). Process-wide,
+#: not per thread or context: a thread started inside the block sees it too.
+_CURRENT: list[cf.Executor | None] = [None]
+
+
+@contextlib.contextmanager
+def using(executor: cf.Executor | None) -> Iterator[cf.Executor | None]:
+    """Make ``executor`` the current one inside the block (None: the owned process pool).
+
+    The block's sweeps (``sweeps.run_sweep`` without an ``executor``) submit their chunks to
+    it; the previous current executor is restored on leaving. The executor is not shut down
+    here: whoever made it owns it.
+    """
+    previous, _CURRENT[0] = _CURRENT[0], executor
+    try:
+        yield executor
+    finally:
+        _CURRENT[0] = previous
+
+
+def current() -> cf.Executor | None:
+    """The executor made current by ``using``, or None (a sweep then owns a process pool)."""
+    return _CURRENT[0]
+
+
+def slots(executor: cf.Executor | None) -> int:
+    """Parallel slots of ``executor``: its ``_max_workers`` if it tells, else ``workers()``."""
+    count = getattr(executor, "_max_workers", None) if executor is not None else None
+    return int(count) if count else workers()
+
+
+def available() -> int:
+    """Workers a sweep started now would use: those of the current executor, else
+    ``workers()`` (the cost model's divisor: budget.estimate)."""
+    return slots(current())
 
 
 def die_with_parent(parent: int) -> None:

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: MIT
 """Parallel, resumable, atomically checkpointed parameter sweeps with warm starts.
 
-About 520 lines, kept whole: the checkpoint files, the manifest, the chunk plan, the lock
+About 590 lines, kept whole: the checkpoint files, the manifest, the chunk plan, the lock
 and the parallel run are one protocol whose parts read and write the same folder.
 """
 
@@ -26,6 +26,7 @@ import numpy as np
 from . import atomic
 from . import defaults as D
 from . import pool as pools
+from . import progress as progressbar
 from .jsonable import hook
 
 __all__ = ["SweepResult", "run_sweep", "sweep_key"]
@@ -265,13 +266,17 @@ def _run_chunk(
     known_states: Mapping[int, State],
     warm_start: bool,
     stop_file: str | None = None,
-    on_point: Callable[[], None] | None = None,
+    on_point: Callable[[int], None] | None = None,
+    with_info: bool = False,
 ) -> list[PointResult]:
     """Compute the unfinished points of one chunk in order, checkpointing each one.
 
     The warm state of point i is the state of point i - 1 (computed here or passed in
     ``known_states`` from its checkpoint) unless i is the chunk's first point ``start``.
-    The chunk stops early, before its next point, once ``stop_file`` exists.
+    The chunk stops early, before its next point, once ``stop_file`` exists. A point whose
+    checkpoint is already there (written by an earlier attempt of this chunk whose worker
+    died: a cluster runs the chunk again) is loaded, not computed again, and its state warms
+    the next one as if computed here: the retried chunk gives the same bits.
     """
     folder = Path(checkpoint_dir)
     states = dict(known_states)
@@ -279,13 +284,18 @@ def _run_chunk(
     for index, value in items:
         if stop_file is not None and os.path.exists(stop_file):
             break
-        warm = states.get(index - 1) if warm_start and index > start else None
-        samples, state, info = _call_task(task, index, value, warm)
-        _write_point(folder, index, value, samples, state, info)
+        path = _point_path(folder, index)
+        point = _load_point(path, value) if path.exists() else None
+        if point is None or (with_info and point[2] is None):
+            warm = states.get(index - 1) if warm_start and index > start else None
+            samples, state, info = _call_task(task, index, value, warm)
+            _write_point(folder, index, value, samples, state, info)
+        else:
+            samples, state, info = point
         states[index] = state
         results.append((index, samples, state, info))
         if on_point is not None:
-            on_point()
+            on_point(index)
     return results
 
 
@@ -327,41 +337,48 @@ def _plan_chunks(
 
 
 class _Reporter:
-    """Calls ``progress(done, total)`` in the parent whenever the count grows."""
+    """Follows the finished points in the parent: calls ``progress(done, total)`` whenever
+    the count grows and draws the bar (progress.Bar: points, rate, weighted ETA)."""
 
-    def __init__(self, progress: Progress | None, total: int, done: int, folder: Path):
-        self.progress, self.total, self.known, self.folder = progress, total, done, folder
+    def __init__(self, progress: Progress | None, total: int, folder: Path,
+                 bar: progressbar.Bar):
+        self.progress, self.total, self.folder, self.bar = progress, total, folder, bar
+        self.seen: set[int] = set()
         self.reported = -1
 
-    def report(self, extra: int = 0, poll: bool = False) -> None:
-        self.known += extra
-        if self.progress is None:
-            return
-        count = self.known
-        if poll:
-            on_disk = sum(1 for i in _finished_files(self.folder) if i < self.total)
-            count = max(count, on_disk)
-        count = min(count, self.total)
-        if count > self.reported:
+    @property
+    def polls(self) -> bool:
+        """Whether anyone follows the points (a callback, or a bar being drawn)."""
+        return self.progress is not None or self.bar.stream is not None
+
+    def start(self, known: Sequence[int]) -> None:
+        """The points found finished on disk before any work (not in the rate)."""
+        self.seen |= set(known)
+        self.bar.start(known)
+        self.report()
+
+    def report(self, points: Sequence[int] = (), poll: bool = False) -> None:
+        """Points just finished (indices) and, with ``poll``, those on disk."""
+        self.seen.update(points)
+        if poll and self.polls:
+            self.seen.update(i for i in _finished_files(self.folder) if i < self.total)
+        self.bar.update(self.seen)
+        count = min(len(self.seen), self.total)
+        if self.progress is not None and count > self.reported:
             self.reported = count
             self.progress(count, self.total)
 
 
 def _run_in_process(
-    task: Task, folder: Path, chunks: Sequence[_Chunk], warm_start: bool, reporter: _Reporter
+    task: Task, folder: Path, chunks: Sequence[_Chunk], warm_start: bool, reporter: _Reporter,
+    with_info: bool = False,
 ) -> list[PointResult]:
     results = []
     for chunk in chunks:
-        results += _run_chunk(
-            task,
-            str(folder),
-            chunk.start,
-            chunk.items,
-            chunk.known_states,
-            warm_start,
-            stop_file=None,
-            on_point=lambda: reporter.report(extra=1),
-        )
+        results += _run_chunk(task, str(folder), chunk.start, chunk.items,
+                              chunk.known_states, warm_start, stop_file=None,
+                              on_point=lambda index: reporter.report(points=[index]),
+                              with_info=with_info)
     return results
 
 
@@ -373,35 +390,26 @@ def _run_parallel(
     executor: cf.Executor,
     reporter: _Reporter,
     end: Callable[[], None] | None = None,
+    with_info: bool = False,
 ) -> list[PointResult]:
     """Run the chunks on ``executor``. If the wait is interrupted (or a chunk fails), the
     queued chunks are cancelled and the running ones told to stop before their next point
     (the stop marker); with ``end`` (the owned pool's workers ended at once) the marker and
     any half-written checkpoint are removed, so the folder keeps the finished points only."""
     stop_file = folder / f"{_STOP_PREFIX}{os.getpid()}-{secrets.token_hex(6)}"
-    futures = [
-        executor.submit(
-            _run_chunk,
-            task,
-            str(folder),
-            c.start,
-            c.items,
-            c.known_states,
-            warm_start,
-            str(stop_file),
-        )
-        for c in chunks
-    ]
+    futures = [executor.submit(_run_chunk, task, str(folder), c.start, c.items,
+                               c.known_states, warm_start, str(stop_file), None, with_info)
+               for c in chunks]
     results: list[PointResult] = []
     pending = set(futures)
-    timeout = _POLL_SECONDS if reporter.progress is not None else None
+    timeout = _POLL_SECONDS if reporter.polls else None
     try:
         while pending:
             finished, pending = cf.wait(pending, timeout, return_when=cf.FIRST_COMPLETED)
             for future in finished:
                 chunk_results = future.result()
                 results += chunk_results
-                reporter.report(extra=len(chunk_results))
+                reporter.report(points=[r[0] for r in chunk_results])
             reporter.report(poll=bool(pending))
     except BaseException:
         for future in futures:
@@ -431,11 +439,6 @@ def _remove_stale_stop_files(folder: Path) -> None:
                 os.unlink(entry.path)
 
 
-def _worker_count(executor: Any) -> int:
-    workers = getattr(executor, "_max_workers", None) if executor is not None else None
-    return int(workers) if workers else pools.workers()
-
-
 def _prepare_values(values: Any) -> np.ndarray:
     arr = np.asarray(values, dtype=float)
     if arr.ndim != 1:
@@ -457,6 +460,7 @@ def run_sweep(
     key: str = "",
     cost: Sequence[float] | np.ndarray | None = None,
     with_info: bool = False,
+    label: str = "sweep",
 ) -> SweepResult:
     """Evaluate ``task`` over ``values`` in parallel contiguous chunks, resumably.
 
@@ -478,8 +482,12 @@ def run_sweep(
             be on a file system the workers share.
         executor: Any concurrent.futures-compatible executor whose ``submit`` returns
             concurrent.futures.Future objects (ProcessPoolExecutor, ThreadPoolExecutor,
-            a Dask ``client.get_executor()``). None: a ProcessPoolExecutor with
-            os.cpu_count() workers, created and shut down here.
+            a Dask ``client.get_executor()``, ancfpipe.cluster's). None: the current one
+            (``with ancfpipe.pool.using(executor):``), else a ProcessPoolExecutor with
+            os.cpu_count() workers, created and shut down here. An executor's
+            ``_max_workers`` sets the default ``n_chunks``; its ``end()``, if it has one,
+            is called on an interrupt or a failed chunk, as the owned pool's workers are
+            ended.
         n_chunks: Number of contiguous chunks (default: the executor's worker count, else
             os.cpu_count()). Resuming with other chunks changes which points start cold.
         warm_start: Pass the neighbour's state as ``warm``.
@@ -490,6 +498,9 @@ def run_sweep(
             that the workers finish together (e.g. omega sweeps: low omega costs more).
         with_info: The task returns ``info`` for every point; a checkpoint without it
             (written by a version whose task did not) is computed again.
+        label: The name on the progress bar (progress.Bar: drawn inside
+            ``progress.showing()``, as the command line does unless ``-q``; its ETA weights
+            the points by ``cost``).
 
     Returns:
         The SweepResult in the order of ``values``.
@@ -518,27 +529,30 @@ def run_sweep(
     # staging links its lasting checkpoints), it would break when the link goes, and a
     # worker still running would write its point into a staging folder made again
     folder = folder.resolve()
-    workers = _worker_count(executor)
+    if executor is None:  # the block's executor (pool.using: the command line's --dask)
+        executor = pools.current()
+    workers = pools.slots(executor)
     chunk_count = max(1, min(int(n_chunks or workers), max(vals.size, 1)))
     weights = None
     if cost is not None:
         weights = np.asarray(cost, dtype=float)
         if weights.shape != vals.shape or not np.all(weights > 0):
             raise ValueError("cost must give one positive number per value")
-    reporter = _Reporter(progress, vals.size, 0, folder)
-    # one process at a time; a second one waits (showing the first one's progress) and then
-    # finds the finished points on disk: every point is computed once
-    with atomic.lock(folder / LOCK, waiting=lambda holder: reporter.report(poll=True)):
-        _check_or_write_manifest(folder, vals, key)
-        _remove_stale_stop_files(folder)
-        done = _load_finished(folder, vals, with_info)
-        chunks = _plan_chunks(vals, chunk_count, done, weights)
-        reporter.known = len(done)
-        reporter.report()
-        if len(chunks) <= 1 or workers <= 1:
-            fresh = _run_in_process(task, folder, chunks, warm_start, reporter)
-        else:
-            fresh = _run_with_executor(task, folder, chunks, warm_start, executor, reporter)
+    with progressbar.bar(label, vals.size, weights) as bar:
+        reporter = _Reporter(progress, vals.size, folder, bar)
+        # one process at a time; a second one waits (showing the first one's progress) and
+        # then finds the finished points on disk: every point is computed once
+        with atomic.lock(folder / LOCK, waiting=lambda holder: reporter.report(poll=True)):
+            _check_or_write_manifest(folder, vals, key)
+            _remove_stale_stop_files(folder)
+            done = _load_finished(folder, vals, with_info)
+            chunks = _plan_chunks(vals, chunk_count, done, weights)
+            reporter.start(sorted(done))
+            if len(chunks) <= 1 or workers <= 1:
+                fresh = _run_in_process(task, folder, chunks, warm_start, reporter, with_info)
+            else:
+                fresh = _run_with_executor(task, folder, chunks, warm_start, executor,
+                                           reporter, with_info)
     for index, samples, state, info in fresh:
         done[index] = (samples, state, info)
     return SweepResult(
@@ -556,14 +570,17 @@ def _run_with_executor(
     warm_start: bool,
     executor: cf.Executor | None,
     reporter: _Reporter,
+    with_info: bool = False,
 ) -> list[PointResult]:
-    """Run the chunks on ``executor``, or on an owned process pool that is shut down after."""
+    """Run the chunks on ``executor`` (ended by its ``end()``, if it has one, on an
+    interrupt), or on an owned process pool that is shut down after."""
     if executor is not None:
-        return _run_parallel(task, folder, chunks, warm_start, executor, reporter)
+        return _run_parallel(task, folder, chunks, warm_start, executor, reporter,
+                             end=getattr(executor, "end", None), with_info=with_info)
     pool = pools.process_pool(min(pools.workers(), len(chunks)))
     try:
         results = _run_parallel(task, folder, chunks, warm_start, pool, reporter,
-                                end=lambda: pools.end(pool))
+                                end=lambda: pools.end(pool), with_info=with_info)
     except BaseException:
         pools.end(pool)
         raise

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .. import defaults as D
+from .. import progress as bars
 from ..errors import InputError
 from ..integrators import ORDER
 from ..jsonable import plain
@@ -124,12 +125,12 @@ def run(scene: Scene, model: Model, analysis: BifurcationAnalysis, outdir: Path,
     if progress is not None:
         progress(f"bifurcation: {values.size} values of {a.parameter} "
                  f"({values[0]:g} .. {values[-1]:g}, {a.sampling}), checkpoints in {folder}")
-    report = throttled(progress, 5.0)
+    report = throttled(None if bars.active() else progress, 5.0)  # the bar says it
     try:
         result = run_sweep(values, functools.partial(classified_point, spec),
                            checkpoint_dir=folder,
                            executor=executor, warm_start=a.warm_start, key=key,
-                           cost=sweep_cost(a, values), with_info=True,
+                           cost=sweep_cost(a, values), with_info=True, label="bifurcation",
                            progress=lambda done, total: report(
                                f"bifurcation: {done}/{total} values done"))
     except InputError as err:
