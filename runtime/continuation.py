@@ -34,6 +34,7 @@ import numpy as np
 
 from . import checks
 from . import defaults as D
+from . import progress as bars
 from .dynamics import simulate
 from .errors import ComputationError, InputError, param
 from .map_continuation import (
@@ -146,6 +147,9 @@ def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
                        progress: Callable[[str], None] | None = None) -> CycleBranch:
     """Follow the limit cycle born at the Hopf point (u_cr, omega_cr of eigen.stability).
 
+    Progress: ``progress`` gets a line per point; a bar (progress.Bar, drawn inside
+    ``progress.showing()``) follows the points, its ETA by the way from u_cr to u_stop.
+
     The first points at amplitudes ``eps`` (along the critical eigenvector), then
     pseudo-arclength steps ``ds`` (in the scaled unknowns: y0 / sqrt(2 nf), i.e. its RMS,
     T / T_cr and u) until u passes
@@ -155,6 +159,16 @@ def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
     RK4 step at the Hopf equilibrium, fixed along the branch. The branch is followed upwards
     in u: a ``u_stop`` not above u_cr is refused (InputError naming ``u_stop``).
     """
+    with bars.bar("limit cycle", max_points) as bar:
+        bar.start()
+        return _cycle_branch(model, u_cr, omega_cr, eps, u_stop, ds, max_points, tol,
+                             max_iter, progress, bar)
+
+
+def _cycle_branch(model: Model, u_cr: float, omega_cr: float, eps, u_stop: float, ds: float,
+                  max_points: int, tol: float, max_iter: int,
+                  progress: Callable[[str], None] | None, bar: bars.Bar) -> CycleBranch:
+    """limit_cycle_branch's work, telling ``bar`` of every point."""
     eps = checks.cycle_amplitudes(eps)
     if not u_stop > u_cr:
         raise InputError("u_stop", f"{u_stop:g} is not above the Hopf point u_cr = {u_cr:.6g}, "
@@ -196,7 +210,7 @@ def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
                 f"{param('eps')} (0.2, 0.4, 0.6 by default)") from None
         X_list.append(X)
         branch.points.append(_point(model, X, Phi, steps, its))
-        _say(progress, branch.points[-1])
+        _say(progress, branch.points[-1], bar, u_cr, u_stop, len(branch.points))
     scale = np.r_[np.full(2 * n, 1.0 / math.sqrt(2 * n)), 1.0 / T_cr, 1.0]
     h = ds
     while X_list[-1][-1] < u_stop and len(branch.points) < max_points:
@@ -222,7 +236,7 @@ def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
         h = min(ds, 1.5 * h)
         X_list.append(X)
         branch.points.append(_point(model, X, Phi, steps, its))
-        _say(progress, branch.points[-1])
+        _say(progress, branch.points[-1], bar, u_cr, u_stop, len(branch.points))
         a, b = branch.points[-2], branch.points[-1]
         for kind in stability_changes(_nontrivial(a.multipliers), _nontrivial(b.multipliers)):
             branch.bifurcations.append(_locate_on_cycles(model, kind, a, b, X0, t, scale,
@@ -236,7 +250,7 @@ def limit_cycle_branch(model: Model, u_cr: float, omega_cr: float,
         X, Phi, its = _newton(model, guess, steps, lambda X: (X[-1] - u_stop, grad), tol,
                               max_iter)
         branch.points.insert(len(branch.points) - 1, _point(model, X, Phi, steps, its))
-        _say(progress, branch.points[-2])
+        _say(progress, branch.points[-2], bar, u_cr, u_stop, len(branch.points))
     last = float(X_list[-1][-1])
     branch.stop_reason = (f"u_stop = {u_stop:g} reached" if last >= u_stop else
                           f"max_points = {max_points} reached at u = {last:.6g}, below "
@@ -275,7 +289,9 @@ def _locate_on_cycles(model, kind, a: CyclePoint, b: CyclePoint, X0, t, scale, h
             "multiplier": [float(z.real), float(z.imag)], "located": ok}
 
 
-def _say(progress: Callable[[str], None] | None, p: CyclePoint) -> None:
+def _say(progress: Callable[[str], None] | None, p: CyclePoint, bar: bars.Bar, u_cr: float,
+         u_stop: float, points: int) -> None:
+    bar.advance((p.u - u_cr) / (u_stop - u_cr), points)
     if progress is not None:
         progress(f"limit cycle: u = {p.u:.6f}, T = {p.period:.7f}, amplitude "
                  f"{p.amplitude:.5f}, {'stable' if p.floquet['stable'] else 'unstable'}")

@@ -99,6 +99,7 @@ class Bar:
         self.known: set[int] = set()
         self.t0 = time.monotonic()
         self.fraction_fresh = 0.0  # weight done in this run / total weight
+        self.by_fraction = False  # advance(): a job of unknown length (a continuation)
         self._tqdm = None
         self._last_line = -math.inf
         self._closed = False
@@ -133,6 +134,7 @@ class Bar:
         """A job of unknown length (a continuation): ``fraction`` of it done (0..1, by its
         parameter) in ``points`` points so far."""
         self.fraction_fresh = min(max(float(fraction), 0.0), 1.0)
+        self.by_fraction = True
         count = max(int(points), 0) - len(self.done)
         self.done |= set(range(len(self.done), len(self.done) + max(count, 0)))
         self._draw(count=max(count, 0))
@@ -160,8 +162,11 @@ class Bar:
     def text(self) -> str:
         """One plain line: label, points done of total, rate, elapsed and ETA."""
         n = len(self.done)
-        pct = 100.0 * n / self.total if self.total else 100.0
-        return (f"{self.label}: {n}/{self.total} {self.unit} ({pct:.0f} %), "
+        if self.by_fraction:  # a continuation: its points, the way done by its parameter
+            done = f"{n} {self.unit} ({100.0 * self.fraction_fresh:.0f} % of the way)"
+        else:
+            done = f"{n}/{self.total} {self.unit} ({100.0 * n / max(self.total, 1):.0f} %)"
+        return (f"{self.label}: {done}, "
                 f"{self.rate():.3g} {self.unit}/s, {clock(self.elapsed())} elapsed, "
                 f"ETA {clock(self.eta())}")
 
