@@ -57,12 +57,14 @@ test: check-generated lint  ## the full test suite (CI runs this; well under 15 
 test-fast: install  ## skip the slow time integrations and the derivation tests
 	$(PY) -m pytest -m "not slow and not derive"
 
-bench: install  ## speed ratios: kernels vs lambdify/NumPy, steps, cost against mesh size, end to end
+bench: install  ## speed ratios: kernels vs lambdify/NumPy, steps, cost against mesh size, end to end, 1 and 2 workers (pool, Dask), the ETA
 	$(PY) bench/bench_kernels.py
 	@test ! -f bench/bench_runtime.py || $(PY) bench/bench_runtime.py
 	$(PY) bench/bench_integrators.py
 	$(PY) bench/bench_scaling.py
 	$(PY) bench/bench_end_to_end.py
+	$(PY) bench/bench_workers.py
+	$(PY) bench/bench_eta.py
 
 report: install  ## docs/accuracy.md + docs/accuracy/*.png: error against run time, measured now
 	$(PY) bench/report.py

@@ -548,7 +548,9 @@ def run_sweep(
             done = _load_finished(folder, vals, with_info)
             chunks = _plan_chunks(vals, chunk_count, done, weights)
             reporter.start(sorted(done))
-            if len(chunks) <= 1 or workers <= 1:
+            # without an executor, one chunk or one core runs here; an executor given (a
+            # cluster's) is always used, even for one chunk: its workers may be elsewhere
+            if executor is None and (len(chunks) <= 1 or workers <= 1):
                 fresh = _run_in_process(task, folder, chunks, warm_start, reporter, with_info)
             else:
                 fresh = _run_with_executor(task, folder, chunks, warm_start, executor,

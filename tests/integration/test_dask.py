@@ -14,11 +14,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from cases import COARSE_L_GEOMETRY
-
 from ancfpipe import cluster
 from ancfpipe import pool as pools
 from ancfpipe.cli import main
+from cases import COARSE_L_GEOMETRY
 
 # A coarse L-pipe (2 + 2 + 2 elements), forced, six values of omega: two chunks of three
 # points, about a second each, so that a worker can be killed with its chunk part-done.

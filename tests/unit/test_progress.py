@@ -9,7 +9,6 @@ import io
 
 import numpy as np
 import pytest
-
 from ancfpipe import pool as pools
 from ancfpipe import progress
 from ancfpipe.sweeps import run_sweep
@@ -22,6 +21,7 @@ class Clock:
         self.t = 1000.0
 
     def __call__(self) -> float:
+        """The current fake time (s)."""
         return self.t
 
 
@@ -109,6 +109,7 @@ class Counting(cf.ThreadPoolExecutor):
         self.submitted = 0
 
     def submit(self, fn, /, *args, **kwargs):
+        """Count, then submit as the thread pool does."""
         self.submitted += 1
         return super().submit(fn, *args, **kwargs)
 

@@ -1,0 +1,152 @@
+# SPDX-License-Identifier: MIT
+"""Benchmark: one reduced sweep on 1 and 2 local workers, process pool and Dask LocalCluster.
+
+    .venv/bin/python bench/bench_workers.py [--values N] [--repeat R]
+
+The sweep: the Fig. 8(c) scene (the paper's L-pipe, 12 elements, u = 5, d0 = 0.05, HHT) over
+N values of omega from 20 (step 0.5), each with a transient of 10 and 10 strobe samples (the
+shipped scene: 200 values, a transient of 50, 40 samples). Each configuration runs the whole
+sweep into a fresh checkpoint folder through sweeps.run_sweep, as the bifurcation analysis
+does (same task, same cost-balanced chunks, one per worker):
+
+* serial: in this process (run_sweep without an executor on one core), the reference T1;
+* pool 1, pool 2: a ProcessPoolExecutor (pool.process_pool) of 1 and 2 workers;
+* dask 1, dask 2: a LocalCluster of 1 and 2 single-threaded worker processes
+  (cluster.executor("local:N"), started before the clock starts; its start-up is printed
+  apart).
+
+Printed (Markdown): wall time (best of R), whether the samples equal those of the first
+configuration with as many chunks (bit for bit), parallel efficiency T1 / (n T_n), and the overhead
+per chunk, (T_n - T1 / n) / chunks per worker (= 1 here): what shipping a chunk, starting
+its worker's model and gathering its points costs beyond the work itself. Then the round trip
+of an empty task (the executor's own cost, mean of 40). Wall times on a shared 2-core machine
+move with its load, which is printed too: compare the rows of one run, not runs. Not a test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import os
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+from ancfpipe import cluster, scenes
+from ancfpipe import pool as pools
+from ancfpipe.analyses import bifurcation as bif
+from ancfpipe.analyses.common import equilibrium, scene_u
+from ancfpipe.analyses.sweep_point import PointSpec, classified_point, sweep_cost
+from ancfpipe.scene import load_scene
+from ancfpipe.sweeps import run_sweep, sweep_key
+
+
+def sweep(values: int | None, name: str = "fig8c_u5_d005") -> tuple:
+    """(values, task, cost, key) of the shipped scene's sweep, reduced to ``values`` values
+    of omega from 20 with a transient of 10 and 10 samples (None: the sweep as shipped)."""
+    from dataclasses import replace
+
+    scene = load_scene(scenes.path(name))
+    a = scene.analyses["bifurcation"]
+    if values is not None:
+        a = replace(a, start=20.0, stop=20.0 + 0.5 * (values - 1), t_transient=10.0,
+                    samples=10)
+    model = scene.model()
+    u0 = scene_u(scene, model)
+    q_eq = equilibrium(scene, model, u0, None)[model.free]
+    model = model.at(u=u0, omega=scene.excitation.omega)
+    perturb = bif._sweep_perturbation(scene, model)
+    key = sweep_key(a.parameter, bif._sweep_settings(scene, model, a, perturb))
+    spec = PointSpec(token=key, pipe=model.pipe, supports=tuple(model.supports),
+                     params=model.params, flow=model.flow, base=model.base,
+                     gauss_points=model.gauss_points, analysis=a, numerics=scene.numerics,
+                     perturb=perturb, q_eq=q_eq)
+    vals = a.values()
+    return vals, functools.partial(classified_point, spec), sweep_cost(a, vals), key
+
+
+def timed(values, task, cost, key, executor, n_chunks) -> tuple[float, list]:
+    """Wall time of the whole sweep into a fresh folder, and its samples."""
+    folder = Path(tempfile.mkdtemp(prefix="bench-workers-"))
+    try:
+        t0 = time.perf_counter()
+        result = run_sweep(values, task, checkpoint_dir=folder, executor=executor,
+                           n_chunks=n_chunks, key=key, cost=cost, with_info=True)
+        return time.perf_counter() - t0, result.samples
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def _nothing() -> int:
+    return 0
+
+
+def round_trip(executor, count: int = 40) -> float:
+    """Mean seconds of submitting an empty task and getting its result, one at a time."""
+    executor.submit(_nothing).result()  # warm
+    t0 = time.perf_counter()
+    for _ in range(count):
+        executor.submit(_nothing).result()
+    return (time.perf_counter() - t0) / count
+
+
+def main() -> None:
+    """Run the configurations and print the table."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--values", type=int, default=16, help="values of omega (default 16)")
+    parser.add_argument("--repeat", type=int, default=2, help="runs per configuration, best")
+    args = parser.parse_args()
+    values, task, cost, key = sweep(args.values)
+    rows, trips, reference = [], {}, {}
+    load0 = os.getloadavg()[0]
+
+    def measure(name: str, executor, n: int) -> None:
+        best = min((timed(values, task, cost, key, executor, n) for _ in range(args.repeat)),
+                   key=lambda r: r[0])
+        first = reference.setdefault(n, best[1])  # the same chunks: the same bits
+        same = all(np.array_equal(a, b) for a, b in zip(best[1], first))
+        rows.append((name, n, best[0], same))
+
+    measure("serial (in process)", None, 1)
+    for n in (1, 2):
+        with pools.process_pool(n) as ex:
+            measure(f"process pool, {n} worker{'s' * (n > 1)}", ex, n)
+            trips[f"process pool, {n}"] = round_trip(ex)
+    startup = {}
+    try:
+        cluster.installed()
+        dask = True
+    except Exception as err:  # noqa: BLE001 - reported, not fatal
+        print(f"Dask rows skipped: {err}")
+        dask = False
+    if dask:
+        for n in (1, 2):
+            t0 = time.perf_counter()
+            with cluster.executor(f"local:{n}") as ex:
+                startup[n] = time.perf_counter() - t0
+                measure(f"Dask LocalCluster, {n} worker{'s' * (n > 1)}", ex, n)
+                trips[f"Dask LocalCluster, {n}"] = round_trip(ex)
+    t1 = rows[0][2]
+    print(f"\nReduced Fig. 8(c) sweep: {values.size} values of omega "
+          f"({values[0]:g} .. {values[-1]:g}), transient 10, 10 samples, 12 elements, HHT; "
+          f"best of {args.repeat}; {os.cpu_count()} cores, load average "
+          f"{load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end\n")
+    print("| configuration | workers | wall time (s) | s per point | parallel efficiency "
+          "| overhead per chunk (s) | samples = first run of n chunks |")
+    print("|---|---|---|---|---|---|---|")
+    for name, n, t, same in rows:
+        eff = t1 / (n * t)
+        over = t - t1 / n
+        print(f"| {name} | {n} | {t:.2f} | {t / values.size:.3f} | {eff:.2f} | "
+              f"{over:+.2f} | {'yes' if same else 'NO'} |")
+    print("\n| executor | empty-task round trip (ms) |\n|---|---|")
+    for name, t in trips.items():
+        print(f"| {name} | {1e3 * t:.2f} |")
+    for n, t in startup.items():
+        print(f"\nLocalCluster of {n} worker{'s' * (n > 1)} started in {t:.2f} s")
+
+
+if __name__ == "__main__":
+    main()
