@@ -19,8 +19,11 @@ Printed (Markdown): wall time (best of R), whether the samples equal those of th
 configuration with as many chunks (bit for bit), parallel efficiency T1 / (n T_n), and the overhead
 per chunk, (T_n - T1 / n) / chunks per worker (= 1 here): what shipping a chunk, starting
 its worker's model and gathering its points costs beyond the work itself. Then the round trip
-of an empty task (the executor's own cost, mean of 40). Wall times on a shared 2-core machine
-move with its load, which is printed too: compare the rows of one run, not runs. Not a test.
+of an empty task (the executor's own cost, mean of 40), and the serial run's CPU time per
+point (process time: what the atlas cost of docs/scaling.md starts from). Wall times on a
+shared 2-core machine move with its load, which is printed too: compare the rows of one run,
+not runs; at a load above the cores the efficiencies measure the machine's share, not the
+code. Not a test.
 """
 
 from __future__ import annotations
@@ -67,14 +70,15 @@ def sweep(values: int | None, name: str = "fig8c_u5_d005") -> tuple:
     return vals, functools.partial(classified_point, spec), sweep_cost(a, vals), key
 
 
-def timed(values, task, cost, key, executor, n_chunks) -> tuple[float, list]:
-    """Wall time of the whole sweep into a fresh folder, and its samples."""
+def timed(values, task, cost, key, executor, n_chunks) -> tuple[float, list, float]:
+    """Wall time of the whole sweep into a fresh folder, its samples, and this process's
+    CPU time (the whole work when the sweep runs here, serial)."""
     folder = Path(tempfile.mkdtemp(prefix="bench-workers-"))
     try:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         result = run_sweep(values, task, checkpoint_dir=folder, executor=executor,
                            n_chunks=n_chunks, key=key, cost=cost, with_info=True)
-        return time.perf_counter() - t0, result.samples
+        return time.perf_counter() - t0, result.samples, time.process_time() - c0
     finally:
         shutil.rmtree(folder, ignore_errors=True)
 
@@ -107,7 +111,7 @@ def main() -> None:
                    key=lambda r: r[0])
         first = reference.setdefault(n, best[1])  # the same chunks: the same bits
         same = all(np.array_equal(a, b) for a, b in zip(best[1], first))
-        rows.append((name, n, best[0], same))
+        rows.append((name, n, best[0], same, best[2]))
 
     measure("serial (in process)", None, 1)
     for n in (1, 2):
@@ -136,7 +140,7 @@ def main() -> None:
     print("| configuration | workers | wall time (s) | s per point | parallel efficiency "
           "| overhead per chunk (s) | samples = first run of n chunks |")
     print("|---|---|---|---|---|---|---|")
-    for name, n, t, same in rows:
+    for name, n, t, same, _ in rows:
         eff = t1 / (n * t)
         over = t - t1 / n
         print(f"| {name} | {n} | {t:.2f} | {t / values.size:.3f} | {eff:.2f} | "
@@ -144,6 +148,9 @@ def main() -> None:
     print("\n| executor | empty-task round trip (ms) |\n|---|---|")
     for name, t in trips.items():
         print(f"| {name} | {1e3 * t:.2f} |")
+    cpu = rows[0][4] / values.size
+    print(f"\nSerial CPU time per point (process time, little moved by the load): {cpu:.3f} s; "
+          f"wall time per point serial: {t1 / values.size:.3f} s")
     for n, t in startup.items():
         print(f"\nLocalCluster of {n} worker{'s' * (n > 1)} started in {t:.2f} s")
 

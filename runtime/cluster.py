@@ -112,9 +112,13 @@ class DaskExecutor(cf.Executor):
     """
 
     def __init__(self, client: Any, cluster: Any | None = None):
+        """Wrap ``client`` (``cluster``: a LocalCluster started for it, closed with it); the
+        worker set-up (``_mark_worker``) goes to every worker, present and future."""
         self.client, self.cluster = client, cluster
         self.local = cluster is not None
         self.address = client.scheduler.address
+        client.register_plugin(_worker_setup(_distributed(), self.local),
+                               name="ancfpipe-worker")
         self._inner = client.get_executor(pure=False)
 
     @property
@@ -168,14 +172,13 @@ def executor(spec: str) -> DaskExecutor:
     if isinstance(target, int):
         cluster = distributed.LocalCluster(
             n_workers=target, threads_per_worker=1, processes=True, host="127.0.0.1",
-            dashboard_address=None, silence_logs=logging.ERROR)
+            # its HTTP server on a free loopback port (the default 8787 may be taken)
+            dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
         try:
-            client = distributed.Client(cluster)
-            _register(client, local=True)
+            return DaskExecutor(distributed.Client(cluster), cluster)
         except BaseException:
             cluster.close()
             raise
-        return DaskExecutor(client, cluster)
     try:
         client = distributed.Client(target, timeout=CONNECT_TIMEOUT)
     except (OSError, TimeoutError, ValueError, TypeError) as err:
@@ -191,10 +194,4 @@ def executor(spec: str) -> DaskExecutor:
                          f"(none joined within {CONNECT_TIMEOUT:g} s: {type(err).__name__})",
                          "start workers (`dask worker ADDRESS`) or use --dask local:N"
                          ) from None
-    _register(client, local=False)
     return DaskExecutor(client)
-
-
-def _register(client: Any, local: bool) -> None:
-    """Install the worker set-up on every worker, present and future."""
-    client.register_plugin(_worker_setup(_distributed(), local), name="ancfpipe-worker")
