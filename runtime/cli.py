@@ -26,8 +26,9 @@ Exit status: 0 success, 1 computation failure (Newton, blow-up), 2 bad input (th
 option, a time step above the RK4 limit, an output folder that cannot be written), 130
 interrupted, each with a one-line message on stderr.
 
-``ancfpipe gallery [-o gallery] [--reduced] [--only NAMES]`` runs every shipped scene into
-``gallery/<name>/`` and writes ``gallery/index.md``; ``ancfpipe scenes`` lists them.
+``ancfpipe gallery [-o gallery] [--reduced] [--only NAMES] [--dask ADDRESS]`` runs every
+shipped scene into ``gallery/<name>/`` and writes ``gallery/index.md``; ``ancfpipe scenes``
+lists them.
 """
 
 from __future__ import annotations
@@ -122,9 +123,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     progress = _Progress(quiet=args.quiet)
     with _executor(args.dask, progress), _bars(args.quiet):
         estimate = budget.check(scene, args.allow_large, names)
-        progress(f"cost estimate on {pools.available()} workers: {estimate.line()}")
         model = scene.model()
         preflight(scene, model)  # everything refusable is refused before any output
+        progress(f"cost estimate on {pools.available()} workers: {estimate.line()}")
         progress(f"{scene.title}: {', '.join(names) or 'no analyses'}"
                  + (" (reduced)" if args.reduced else "")
                  + (", no plots (--no-plots)" if args.no_plots else ""))
@@ -170,21 +171,25 @@ def _cmd_gallery(args: argparse.Namespace) -> int:
                              f"shipped scenes: {', '.join(names)}")
         names = [n for n in names if n in wanted]
     root = Path(args.output)
+    if args.dask is not None:
+        cluster.parse(args.dask)
+        cluster.installed()
     check_output_folder(root)
     progress = _Progress(quiet=args.quiet)
     failed = []
-    for name in names:
-        scene = load_scene(scenes.path(name))
-        if args.reduced:
-            scene = reduce(scene)
-        progress(f"gallery: {name} ({scene.title})")
-        try:
-            budget.check(scene, args.allow_large, None, progress)
-            run_scene(scene, root / name, None, progress, reduced=args.reduced)
-        except (ComputationError, InputError) as err:
-            failed.append(name)
-            progress(f"gallery: {name} FAILED: {message(err)}")
-            continue
+    with _executor(args.dask, progress), _bars(args.quiet):
+        for name in names:
+            scene = load_scene(scenes.path(name))
+            if args.reduced:
+                scene = reduce(scene)
+            progress(f"gallery: {name} ({scene.title})")
+            try:
+                budget.check(scene, args.allow_large, None, progress)
+                run_scene(scene, root / name, None, progress, reduced=args.reduced)
+            except (ComputationError, InputError) as err:
+                failed.append(name)
+                progress(f"gallery: {name} FAILED: {message(err)}")
+                continue
     entries = _gallery_entries(root)  # every scene run so far, also by earlier --only runs
     from .plots import gallery_index  # matplotlib: only the gallery and the plotting runs
 
@@ -241,6 +246,8 @@ def _parser() -> argparse.ArgumentParser:
     gallery.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
     gallery.add_argument("--allow-large", action="store_true",
                          help="run scenes whose estimated time exceeds 1 hour")
+    gallery.add_argument("--dask", metavar="ADDRESS",
+                         help="the sweeps on a Dask cluster, as for run")
     gallery.set_defaults(func=_cmd_gallery)
 
     listing = sub.add_parser("scenes", help="list the shipped scenes")
