@@ -176,7 +176,7 @@ class Bar:
             return
         self._closed = True
         if self._tqdm is not None:
-            self._tqdm.set_postfix_str(f", ETA {clock(self.eta())}", refresh=False)
+            self._tqdm.set_postfix_str(f"{self.rate():.3g} {self.unit}/s", refresh=False)
             self._tqdm.close()
             _OPEN.remove(self._tqdm)
         elif self.stream is not None:
@@ -190,7 +190,7 @@ class Bar:
 
     def _draw(self, count: int = 0, force: bool = False) -> None:
         if self._tqdm is not None:
-            self._tqdm.set_postfix_str(f", {self.rate():.3g} {self.unit}/s, ETA "
+            self._tqdm.set_postfix_str(f"{self.rate():.3g} {self.unit}/s, ETA "
                                        f"{clock(self.eta())}", refresh=False)
             now = time.monotonic()
             if count:
