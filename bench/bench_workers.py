@@ -20,7 +20,9 @@ configuration with as many chunks (bit for bit), parallel efficiency T1 / (n T_n
 per chunk, (T_n - T1 / n) / chunks per worker (= 1 here): what shipping a chunk, starting
 its worker's model and gathering its points costs beyond the work itself. Then the round trip
 of an empty task (the executor's own cost, mean of 40), and the serial run's CPU time per
-point (process time: what the atlas cost of docs/scaling.md starts from). Wall times on a
+point (process time). Last, the CPU time per point at the paper's resolution (every 10th
+value of the shipped Fig. 8(c) sweep, serial) and from it what a (u, omega) atlas of
+100 x 200 points costs on 2, 64 and 1024 cores (docs/scaling.md). Wall times on a
 shared 2-core machine move with its load, which is printed too: compare the rows of one run,
 not runs; at a load above the cores the efficiencies measure the machine's share, not the
 code. Not a test.
@@ -101,6 +103,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--values", type=int, default=16, help="values of omega (default 16)")
     parser.add_argument("--repeat", type=int, default=2, help="runs per configuration, best")
+    parser.add_argument("--atlas-every", type=int, default=10,
+                        help="the paper-resolution CPU time from every Nth Fig. 8(c) value "
+                             "(0: skip)")
     args = parser.parse_args()
     values, task, cost, key = sweep(args.values)
     rows, trips, reference = [], {}, {}
@@ -153,6 +158,44 @@ def main() -> None:
           f"wall time per point serial: {t1 / values.size:.3f} s")
     for n, t in startup.items():
         print(f"\nLocalCluster of {n} worker{'s' * (n > 1)} started in {t:.2f} s")
+    if args.atlas_every:
+        atlas(args.atlas_every, rows, trips)
+
+
+def atlas(every: int, rows: list, trips: dict) -> None:
+    """The CPU time per point at the paper's resolution (every ``every``-th value of the
+    shipped Fig. 8(c) sweep, serial, process time: its mean over omega 0.5 .. 100 is the
+    mean over an atlas row), and from it a (u, omega) atlas of 100 x 200 points on 2, 64
+    and 1024 cores: N c / (P E) + o, E the 2-worker efficiency measured above (pool and
+    Dask), o the per-chunk overhead measured above (one chunk per worker)."""
+    values, task, cost, key = sweep(None)
+    values, cost = values[::every], cost[::every]
+    t_wall, _, t_cpu = timed(values, task, cost, key, None, 1)
+    c = t_cpu / values.size
+    print(f"\nThe paper's resolution (Fig. 8(c) as shipped: transient 50, 40 strobe samples, "
+          f"HHT, 12 elements), every {every}th of its 200 values of omega, serial: "
+          f"{c:.3f} s of CPU per point ({t_wall / values.size:.3f} s wall)\n")
+    found = {name: (n, t) for name, n, t, _, _ in rows}
+    t1 = rows[0][2]
+    points = 100 * 200
+    print("| executor | E (2 workers) | o per chunk (s) | 2 cores | 64 cores | 1024 cores |")
+    print("|---|---|---|---|---|---|")
+    for label, name in (("process pool", "process pool, 2 workers"),
+                        ("Dask", "Dask LocalCluster, 2 workers")):
+        if name not in found:
+            continue
+        n, t = found[name]
+        eff = min(t1 / (n * t), 1.0)
+        over = max(t - t1 / n, 0.0)
+        cells = [duration(points * c / (p * eff) + over) for p in (2, 64, 1024)]
+        print(f"| {label} | {eff:.2f} | {over:.2f} | " + " | ".join(cells) + " |")
+
+
+def duration(seconds: float) -> str:
+    """Seconds as s, min or h."""
+    if seconds >= 7200:
+        return f"{seconds / 3600:.1f} h"
+    return f"{seconds / 60:.1f} min" if seconds >= 120 else f"{seconds:.0f} s"
 
 
 if __name__ == "__main__":

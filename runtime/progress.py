@@ -9,9 +9,12 @@ terminal the bar is tqdm's, redrawn at most every ``MIN_INTERVAL`` seconds; on a
 (a log file, a pipe, CI) a plain line every ``LINE_INTERVAL`` seconds and one at the end.
 
 The ETA weights the points (``weights``: the cost model's relative cost per point, e.g. a
-sweep's simulated time, longer at low omega): remaining time = elapsed time x (weight still
-to do) / (weight done in this run). Points found finished at the start (checkpoints of an
-earlier run) count as done but took no time of this one, so they are left out of the rate.
+forced sweep's time steps, more at high omega): remaining time = elapsed time x (weight
+still to do) / (weight done in this run), per chunk when the job says how its points are
+cut into sequential chunks (``Bar.eta``: a sweep ends with its slowest chunk, and each
+chunk's points cost alike per unit of weight, its neighbours' parameters being near).
+Points found finished at the start (checkpoints of an earlier run) count as done but took no
+time of this one, so they are left out of the rate.
 """
 
 from __future__ import annotations
@@ -97,6 +100,9 @@ class Bar:
         self.weights = w
         self.done: set[int] = set()
         self.known: set[int] = set()
+        self.finished_at: dict[int, float] = {}
+        self.chunks: list[list[int]] | None = None
+        self.workers = 1
         self.t0 = time.monotonic()
         self.fraction_fresh = 0.0  # weight done in this run / total weight
         self.by_fraction = False  # advance(): a job of unknown length (a continuation)
@@ -114,10 +120,20 @@ class Bar:
                                          "{total_fmt} " + unit + " [{elapsed}{postfix}]")
             _OPEN.append(self._tqdm)
 
-    def start(self, known: Iterable[int] = ()) -> None:
-        """The points already finished before any work (checkpoints); starts the clock."""
+    def start(self, known: Iterable[int] = (), chunks: Sequence[Sequence[int]] | None = None,
+              workers: int = 1) -> None:
+        """The points already finished before any work (checkpoints); starts the clock.
+
+        Args:
+            known: Indices finished before this run.
+            chunks: The points still to do, as the jobs that compute them in order (a
+                sweep's chunks, each on one worker); None: one pool of points.
+            workers: How many of the chunks run at once.
+        """
         self.known = {int(i) for i in known if 0 <= int(i) < self.total}
         self.done = set(self.known)
+        self.chunks = [list(map(int, c)) for c in chunks] if chunks else None
+        self.workers = max(1, int(workers))
         self.t0 = time.monotonic()
         self._draw(force=True)
 
@@ -125,6 +141,8 @@ class Bar:
         """Points finished so far (indices; any already told are ignored), then redraw."""
         new = {int(i) for i in finished if 0 <= int(i) < self.total} - self.done
         if new:
+            now = time.monotonic()
+            self.finished_at.update(dict.fromkeys(new, now))
             self.done |= new
             fresh = np.fromiter(self.done - self.known, dtype=int)
             self.fraction_fresh = float(self.weights[fresh].sum() / self.weights.sum())
@@ -149,8 +167,18 @@ class Bar:
         return (len(self.done) - len(self.known)) / t if t > 0 else 0.0
 
     def eta(self) -> float | None:
-        """Estimated seconds left: elapsed x remaining weight / weight done in this run
-        (None before the first point of this run)."""
+        """Estimated seconds left (None before the first point of this run).
+
+        With chunks (``start``): each chunk's own time per unit of weight (its points
+        run in order on one worker, from the start of the run to its latest point) times
+        its weight left, less the time already spent on its current point; the job ends
+        with the slowest chunk, or later if more chunks remain than workers:
+        max(max_c left_c, sum_c left_c / workers). A chunk without a point yet takes the
+        mean rate of the others. Without chunks: elapsed x weight left / weight done in
+        this run.
+        """
+        if self.chunks:
+            return self._chunk_eta()
         done_w = self.fraction_fresh
         known_w = float(self.weights[list(self.known)].sum() / self.weights.sum()) \
             if self.known else 0.0
@@ -158,6 +186,27 @@ class Bar:
         if done_w <= 0.0:
             return None
         return self.elapsed() * left / done_w
+
+    def _chunk_eta(self) -> float | None:
+        now = time.monotonic()
+        rates, left = [], []
+        for chunk in self.chunks:
+            finished = [i for i in chunk if i in self.done]
+            w_left = float(self.weights[[i for i in chunk if i not in self.done]].sum())
+            if not finished:
+                rates.append(None)
+                left.append((w_left, self.t0))
+                continue
+            last = max(self.finished_at.get(i, self.t0) for i in finished)
+            rates.append((last - self.t0) / float(self.weights[finished].sum()))
+            left.append((w_left, last))
+        known = [r for r in rates if r is not None]
+        if not known:
+            return None
+        mean = sum(known) / len(known)
+        rest = [max((mean if r is None else r) * w - (now - since), 0.0) if w > 0 else 0.0
+                for r, (w, since) in zip(rates, left)]
+        return max(max(rest), sum(rest) / self.workers)
 
     def text(self) -> str:
         """One plain line: label, points done of total, rate, elapsed and ETA."""

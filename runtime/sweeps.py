@@ -351,10 +351,11 @@ class _Reporter:
         """Whether anyone follows the points (a callback, or a bar being drawn)."""
         return self.progress is not None or self.bar.stream is not None
 
-    def start(self, known: Sequence[int]) -> None:
-        """The points found finished on disk before any work (not in the rate)."""
+    def start(self, known: Sequence[int], chunks: Sequence[_Chunk], workers: int) -> None:
+        """The points found finished on disk before any work (not in the rate), and the
+        chunks that compute the others (the bar's ETA follows each one)."""
         self.seen |= set(known)
-        self.bar.start(known)
+        self.bar.start(known, [[i for i, _ in c.items] for c in chunks], workers)
         self.report()
 
     def report(self, points: Sequence[int] = (), poll: bool = False) -> None:
@@ -461,6 +462,7 @@ def run_sweep(
     cost: Sequence[float] | np.ndarray | None = None,
     with_info: bool = False,
     label: str = "sweep",
+    eta_cost: Sequence[float] | np.ndarray | None = None,
 ) -> SweepResult:
     """Evaluate ``task`` over ``values`` in parallel contiguous chunks, resumably.
 
@@ -500,7 +502,10 @@ def run_sweep(
             (written by a version whose task did not) is computed again.
         label: The name on the progress bar (progress.Bar: drawn inside
             ``progress.showing()``, as the command line does unless ``-q``; its ETA weights
-            the points by ``cost``).
+            the points by ``eta_cost``, else by ``cost``, chunk by chunk).
+        eta_cost: Relative cost of each value for the ETA only (positive), where a closer
+            model than ``cost`` is known that must not move the chunks' cuts (which set
+            where warm starts begin, and so the results).
 
     Returns:
         The SweepResult in the order of ``values``.
@@ -538,7 +543,8 @@ def run_sweep(
         weights = np.asarray(cost, dtype=float)
         if weights.shape != vals.shape or not np.all(weights > 0):
             raise ValueError("cost must give one positive number per value")
-    with progressbar.bar(label, vals.size, weights) as bar:
+    bar_weights = weights if eta_cost is None else np.asarray(eta_cost, dtype=float)
+    with progressbar.bar(label, vals.size, bar_weights) as bar:
         reporter = _Reporter(progress, vals.size, folder, bar)
         # one process at a time; a second one waits (showing the first one's progress) and
         # then finds the finished points on disk: every point is computed once
@@ -547,7 +553,7 @@ def run_sweep(
             _remove_stale_stop_files(folder)
             done = _load_finished(folder, vals, with_info)
             chunks = _plan_chunks(vals, chunk_count, done, weights)
-            reporter.start(sorted(done))
+            reporter.start(sorted(done), chunks, min(workers, max(len(chunks), 1)))
             # without an executor, one chunk or one core runs here; an executor given (a
             # cluster's) is always used, even for one chunk: its workers may be elsewhere
             if executor is None and (len(chunks) <= 1 or workers <= 1):

@@ -26,7 +26,7 @@ from ..version import __version__
 from .common import Result, equilibrium, error_entry, plotting, scene_u, tip_is_free
 from .keys import scene_error, scene_keys
 from .presentation import NOT_ESTIMATED, Progress, throttled
-from .sweep_point import PointSpec, classified_point, sweep_cost, sweep_point
+from .sweep_point import PointSpec, classified_point, step_cost, sweep_cost, sweep_point
 
 if TYPE_CHECKING:
     import concurrent.futures as cf
@@ -131,6 +131,8 @@ def run(scene: Scene, model: Model, analysis: BifurcationAnalysis, outdir: Path,
                            checkpoint_dir=folder,
                            executor=executor, warm_start=a.warm_start, key=key,
                            cost=sweep_cost(a, values), with_info=True, label="bifurcation",
+                           eta_cost=step_cost(model, a, scene.numerics, q_eq, values)
+                           if bars.active() else None,
                            progress=lambda done, total: report(
                                f"bifurcation: {done}/{total} values done"))
     except InputError as err:

@@ -19,6 +19,7 @@ from ..dynamics import simulate_with, start_state
 from ..model import Model, Parameters
 from ..scene_types import BifurcationAnalysis
 from ..statics import continuation
+from ..timestep import step_for, step_onto, steps_covering, steps_in
 
 
 @dataclass(frozen=True, eq=False)
@@ -154,3 +155,24 @@ def sweep_cost(a: BifurcationAnalysis, values: np.ndarray) -> np.ndarray:
     if a.sampling == "stroboscopic" and a.parameter == "omega":
         return a.t_transient + a.samples * a.periods * 2 * np.pi / values + 1e-9
     return np.full(values.shape, a.t_transient + a.t_record + 1e-9)
+
+
+def step_cost(model: Model, a: BifurcationAnalysis, numerics: Numerics,
+              q_eq: np.ndarray | None, values: np.ndarray) -> np.ndarray | None:
+    """Time steps per value of a stroboscopic omega sweep: the transient's whole periods, the
+    samples and the tail's two periods, at timestep.step_for's step (the implicit methods':
+    2 pi / (steps_per_period max(|w_4|, 2 omega)), divided into the period). The progress
+    bar's weights (its ETA), closer than sweep_cost's simulated time where the step falls
+    with omega; None for other sweeps (sweep_cost then)."""
+    if a.parameter != "omega" or a.sampling != "stroboscopic" or q_eq is None:
+        return None
+    rk4 = None if numerics.integrator != "rk4" else step_for(numerics, model, q_eq,
+                                                            numerics.dt).dt
+    out = []
+    for v in values:
+        period = 2 * math.pi / float(v)
+        dt = (step_onto(period, rk4) if rk4 is not None else
+              step_for(numerics, model.at(omega=float(v)), q_eq, numerics.dt, period).dt)
+        out.append((steps_covering(a.t_transient, period) + a.samples * a.periods + 2)
+                   * steps_in(period, dt))
+    return np.asarray(out, dtype=float)

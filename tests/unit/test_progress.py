@@ -53,6 +53,35 @@ def test_weighted_eta_is_exact_when_time_follows_the_weights(clock):
     assert len(bar.done) == 10 and bar.rate() == pytest.approx(10 / (0.5 * cost.sum()))
 
 
+def test_chunk_eta_is_exact_for_two_chunks_at_their_own_rates(clock):
+    # two chunks on two workers, the second three times dearer per unit of weight (a
+    # forced sweep's high omega: more Newton iterations per step); its points' weights grow.
+    # Every point's finish time is known, so is the real remaining time at each of them
+    w = np.array([1.0, 1.0, 2.0, 2.0, 3.0, 1.0, 1.5, 2.0, 2.5, 3.0])
+    rate = {0: 0.2, 1: 0.6}
+    chunks = [[0, 1, 2, 3, 4], [5, 6, 7, 8, 9]]
+    finish = {}
+    for c, chunk in enumerate(chunks):
+        t = 0.0
+        for i in chunk:
+            t += rate[c] * w[i]
+            finish[i] = t
+    end = max(finish.values())
+    bar = progress.bar("sweep", 10, w)
+    bar.start(chunks=chunks, workers=2)
+    t0, pool_errors = clock.t, []
+    for i in sorted(finish, key=finish.get):
+        clock.t = t0 + finish[i]
+        done = [j for j in finish if finish[j] <= finish[i]]
+        bar.update(done)
+        if all(set(c) & set(done) for c in chunks):  # (before: the other chunk's rate)
+            assert bar.eta() == pytest.approx(end - finish[i], abs=1e-9)
+        share = w[done].sum() / w.sum()
+        if end > finish[i]:  # the one-pool estimate, for comparison
+            pool_errors.append(finish[i] * (1 - share) / share / (end - finish[i]) - 1)
+    assert max(abs(e) for e in pool_errors) > 0.3  # which the chunks avoid
+
+
 def test_points_found_on_disk_are_done_but_not_in_the_rate(clock):
     bar = progress.bar("sweep", 8)
     bar.start(known=[0, 1, 2, 3])  # an earlier run's checkpoints
