@@ -36,10 +36,11 @@ from ancfpipe import (
     stepping,
     timestep,
 )
-from ancfpipe.analyses import common, preflight
+from ancfpipe.analyses import common, preflight, sweep_point
 from ancfpipe.defaults import Numerics
 from ancfpipe.geometry import paper_l_pipe
 from ancfpipe.model import Model, Parameters
+from ancfpipe.scene_types import BifurcationAnalysis
 from ancfpipe.stepping import Options
 from ancfpipe.supports import Support
 
@@ -156,6 +157,10 @@ CALLS: dict[str, tuple[Callable[[], Model], Callable[[Model], object]]] = {
         m.at(omega=20.0), np.r_[_q(m, 3.0), np.zeros(m.n_free)], 2.0, 2.0, 2.0)[0]),
     "classify.classify_response": (plain, lambda m: classify.classify_response(
         m, np.linspace(0.0, 1.0, 50), np.sin(np.linspace(0.0, 6.0, 50)), _y0(m, 3.0), 1.0)),
+    "analyses.sweep_point.step_cost": (forced, lambda m: sweep_point.step_cost(
+        m, BifurcationAnalysis("omega", 10.0, 40.0, 30.0, samples=2, t_transient=1.0,
+                               sampling="stroboscopic"),
+        Numerics(integrator="hht"), _q(m, 3.0), np.array([10.0, 40.0]))),
     "analyses.common.static_path": (plain, lambda m: common.static_path(m, [3.0])),
     "analyses.common.equilibria": (plain, lambda m: common.equilibria(m, [3.0])),
     "analyses.common.tip_is_free": (plain, common.tip_is_free),

@@ -166,3 +166,29 @@ def test_a_failed_chunk_calls_the_executors_end(tmp_path):
         with pools.using(ex), pytest.raises(ArithmeticError):
             run_sweep(np.arange(6.0), fail, checkpoint_dir=tmp_path / "b")
     assert ended == [True]
+
+
+def test_step_cost_counts_the_time_steps_of_each_value():
+    # the paper's L-pipe (one element per segment), forced; HHT at 40 steps per period of
+    # max(|w_4|, 2 omega): above omega = |w_4| / 2 exactly 80 steps per forcing period, so
+    # a value costs (whole periods covering the transient + samples + the 2-period tail) x 80
+    from ancfpipe import statics
+    from ancfpipe.analyses.sweep_point import step_cost
+    from ancfpipe.defaults import Numerics
+    from ancfpipe.geometry import paper_l_pipe
+    from ancfpipe.model import Model, Parameters
+    from ancfpipe.scene_types import BifurcationAnalysis
+    from ancfpipe.supports import Support
+
+    model = Model(paper_l_pipe(1), (Support(0, "clamped"),),
+                  Parameters(beta=0.5, Pi0=1e4, u=5.0, d0=0.05, omega=10.0), flow=True,
+                  base=True)
+    q_eq = statics.equilibrium(model, u=5.0)[model.free]
+    a = BifurcationAnalysis("omega", 400.0, 800.0, 400.0, samples=5, t_transient=1.0,
+                            sampling="stroboscopic")
+    values = a.values()
+    steps = step_cost(model, a, Numerics(integrator="hht"), q_eq, values)
+    periods = np.ceil(1.0 * values / (2 * np.pi) - 1e-9)
+    assert np.array_equal(steps, (periods + 5 + 2) * 80)
+    assert step_cost(model, BifurcationAnalysis("u", 1.0, 2.0, 1.0, sampling="peaks"),
+                     Numerics(), q_eq, np.array([1.0, 2.0])) is None
