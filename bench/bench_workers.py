@@ -18,7 +18,9 @@ does (same task, same cost-balanced chunks, one per worker):
 Printed (Markdown): wall time (best of R), whether the samples equal those of the first
 configuration with as many chunks (bit for bit), parallel efficiency T1 / (n T_n), and the overhead
 per chunk, (T_n - T1 / n) / chunks per worker (= 1 here): what shipping a chunk, starting
-its worker's model and gathering its points costs beyond the work itself. Then the round trip
+its worker's model and gathering its points costs beyond the work itself. Then the CPU time
+of every process per sweep (this one and its reaped workers, the cluster's start included:
+what the executor adds in work, which the load hardly moves). Then the round trip
 of an empty task (the executor's own cost, mean of 40), and the serial run's CPU time per
 point (process time). Last, the CPU time per point at the paper's resolution (every 10th
 value of the shipped Fig. 8(c) sweep, serial) and from it what a (u, omega) atlas of
@@ -118,11 +120,20 @@ def main() -> None:
         same = all(np.array_equal(a, b) for a, b in zip(best[1], first))
         rows.append((name, n, best[0], same, best[2]))
 
+    cpu_all = {}  # configuration -> CPU seconds of every process per sweep (workers reaped)
+
+    def cpu_now() -> float:
+        t = os.times()
+        return t.user + t.system + t.children_user + t.children_system
+
     measure("serial (in process)", None, 1)
+    cpu_all["serial (in process)"] = rows[0][4]
     for n in (1, 2):
+        c0 = cpu_now()
         with pools.process_pool(n) as ex:
             measure(f"process pool, {n} worker{'s' * (n > 1)}", ex, n)
             trips[f"process pool, {n}"] = round_trip(ex)
+        cpu_all[rows[-1][0]] = (cpu_now() - c0) / args.repeat
     startup = {}
     try:
         cluster.installed()
@@ -133,10 +144,12 @@ def main() -> None:
     if dask:
         for n in (1, 2):
             t0 = time.perf_counter()
+            c0 = cpu_now()
             with cluster.executor(f"local:{n}") as ex:
                 startup[n] = time.perf_counter() - t0
                 measure(f"Dask LocalCluster, {n} worker{'s' * (n > 1)}", ex, n)
                 trips[f"Dask LocalCluster, {n}"] = round_trip(ex)
+            cpu_all[rows[-1][0]] = (cpu_now() - c0) / args.repeat
     t1 = rows[0][2]
     print(f"\nReduced Fig. 8(c) sweep: {values.size} values of omega "
           f"({values[0]:g} .. {values[-1]:g}), transient 10, 10 samples, 12 elements, HHT; "
@@ -150,6 +163,10 @@ def main() -> None:
         over = t - t1 / n
         print(f"| {name} | {n} | {t:.2f} | {t / values.size:.3f} | {eff:.2f} | "
               f"{over:+.2f} | {'yes' if same else 'NO'} |")
+    print("\n| configuration | CPU s per sweep, all processes | CPU efficiency (serial / it) |")
+    print("|---|---|---|")
+    for name, c in cpu_all.items():
+        print(f"| {name} | {c:.2f} | {cpu_all['serial (in process)'] / c:.2f} |")
     print("\n| executor | empty-task round trip (ms) |\n|---|---|")
     for name, t in trips.items():
         print(f"| {name} | {1e3 * t:.2f} |")
