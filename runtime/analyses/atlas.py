@@ -152,7 +152,7 @@ def run(scene: Scene, model: Model, analysis: AtlasAnalysis, outdir: Path,
     base = PointSpec(token=key, pipe=model.pipe, supports=tuple(model.supports),
                      params=model.params, flow=model.flow, base=model.base,
                      gauss_points=model.gauss_points, analysis=point, numerics=scene.numerics,
-                     perturb=perturb, q_eq=None)
+                     perturb=perturb, q_eq=None, points=model.points)
     spec = AtlasSpec(base, a.x, a.y, xv, yv, row_q_eq)
     folder = outdir / ".sweep-bifurcation" / f"atlas-{key.split(':')[1]}"
     n = xv.size * yv.size

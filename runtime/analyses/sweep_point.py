@@ -33,7 +33,6 @@ class PointSpec:
     token: str
     pipe: object
     supports: tuple
-    points: tuple  # the model's point terms (springs, lumped masses)
     params: Parameters
     flow: bool
     base: bool
@@ -42,6 +41,7 @@ class PointSpec:
     numerics: Numerics
     perturb: tuple[float, float]
     q_eq: np.ndarray | None  # forced sweeps: equilibrium (free coordinates) at the scene's u
+    points: tuple = ()  # the model's point terms (springs, lumped masses)
 
 
 #: The integrator's relative error estimates kept with each point of a tolerance sweep.

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 import tomllib
 from ancfpipe import budget
+from ancfpipe import pool as pool_module
 from ancfpipe.analyses import atlas, bifurcation
 from ancfpipe.errors import InputError
 from ancfpipe.scene import parse_scene
@@ -147,16 +148,18 @@ def test_an_interrupted_atlas_resumes_with_identical_arrays(grid, monkeypatch):
         return real(spec, value, warm)
 
     out = tmp / "resume"
+    # one core and no executor: run_sweep runs the rows here, in order (an executor given,
+    # even of one thread, is always used, and its thread may start the next row's point
+    # before the interrupt reaches this one)
+    monkeypatch.setattr(pool_module, "workers", lambda: 1)
     monkeypatch.setattr(atlas, "classified_point", lambda *a: counted(*a, stop_at=5))
-    with one_worker() as pool, pytest.raises(KeyboardInterrupt):
-        atlas.run(scene, scene.model(), scene.analyses["atlas"], out, executor=pool, plot=False)
+    with pytest.raises(KeyboardInterrupt):
+        atlas.run(scene, scene.model(), scene.analyses["atlas"], out, plot=False)
     folder = next((out / ".sweep-bifurcation").iterdir())
     assert len(list(folder.glob("point_*.npz"))) == 4
     calls.clear()
     monkeypatch.setattr(atlas, "classified_point", counted)
-    with one_worker() as pool:
-        _, arrays, _ = atlas.run(scene, scene.model(), scene.analyses["atlas"], out,
-                                 executor=pool, plot=False)
+    _, arrays, _ = atlas.run(scene, scene.model(), scene.analyses["atlas"], out, plot=False)
     assert len(calls) == 5
     for key in ("classes", "class_code", "peak_to_peak", "samples_flat", "samples_offsets",
                 "evidence", "x_values", "y_values"):
