@@ -27,13 +27,14 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .dynamics import simulate
 from .model import Model
-from .spectra import STATIC_AMPLITUDE, maxima, on_period, spectral_lines
+from .spectra import STATIC_AMPLITUDE, hann_power, maxima, on_period, spectral_lines
 from .stepping import Options, Run
 from .timestep import steps_covering, steps_in
 
@@ -43,6 +44,14 @@ if TYPE_CHECKING:
 LINE_TOL = 0.1  # a line is a multiple of a base within this fraction of the resolution
 LATTICE_ORDER = 6  # the largest |m| + |n| of a line m f1 + n f2 of a 2-torus' spectrum
 LATTICE_CHANCE = 0.05  # the largest chance of an accidental fit for which a lattice counts
+LATTICE_SUBHARMONICS = 4  # a forced torus' first base is omega / q for some q up to this
+#: The most of the spectrum's power (DC left out) a torus leaves more than LATTICE_LOBE bins
+#: from every point of its lattice: of the Fig. 8(c) strobe sequences (200 samples), the
+#: torus at omega = 74 left 9e-6 (exponent 0.004 +- 0.057), the one at 73 1.3e-3 (so it stays
+#: unresolved), the chaotic motion at 65.5 4e-3 (exponent 0.56 +- 0.16).
+LATTICE_OFF = 1e-3
+LATTICE_LOBE = 2.5  # bins: the Hann window's main lobe is 2 bins either side of a line
+LATTICE_COVER = 0.7  # a lattice whose lobes cover more of the bins tells no line from a continuum
 LATTICE_LINES = 8  # the lines tested for a lattice: the strongest (weaker ones beside a strong
 #                   line come out shifted by its leakage, 0.1-0.2 resolutions at fig. 13)
 RENORMS = 12  # the fewest re-orthonormalisations that leave 10 batch means after the first
@@ -95,7 +104,8 @@ def _near_multiple(f: float, unit: float, tol: float) -> bool:
 
 
 def lattice(lines: list[tuple[float, float]], base: float, resolution: float,
-            max_den: int, order: int = LATTICE_ORDER) -> dict | None:
+            max_den: int, order: int = LATTICE_ORDER, bound: float = LATTICE_CHANCE
+            ) -> dict | None:
     """Two incommensurate base frequencies of which every line is an integer combination:
     the spectrum of a 2-torus (quasi-periodic motion), recognised without the exponent.
 
@@ -109,8 +119,8 @@ def lattice(lines: list[tuple[float, float]], base: float, resolution: float,
     (then the lines would be commensurate: a periodic motion). Among fits, the one of least
     order, then least residual. It counts only when an accidental fit is unlikely: the
     chance that the lines beyond f1 and f2's own line land on the lattice by accident, over
-    every f2 tried, is at most LATTICE_CHANCE (two lines alone, or three in a coarse record,
-    fit anything: the exponent must decide there).
+    every f2 tried, is at most ``bound`` (LATTICE_CHANCE; two lines alone, or three in a
+    coarse record, fit anything: the exponent must decide there).
 
     Returns:
         None, or {"bases": [f1, f2], "combinations": [[m, n] per line], "order",
@@ -151,7 +161,43 @@ def lattice(lines: list[tuple[float, float]], base: float, resolution: float,
     p = min(1.0, 2 * tol * len(points) / top)
     checked = sum(1 for m, n in best["combinations"] if n != 0) - 1
     best["chance"] = float(len(tried) * p ** max(checked, 0))
-    return best if best["chance"] <= LATTICE_CHANCE else None
+    return best if best["chance"] <= bound else None
+
+
+def forced_lattice(lines: list[tuple[float, float]], omega: float, resolution: float,
+                   max_den: int) -> dict | None:
+    """``lattice`` with f1 = omega / q for the first q = 1 .. LATTICE_SUBHARMONICS that fits:
+    a torus born on a period-q orbit (a Neimark-Sacker bifurcation after period doublings)
+    has omega / q, not omega, for its first base (its lines: omega / 2, its multiples and
+    their sidebands m omega / 2 + n f2). The chance of an accidental fit counts every q tried
+    (their sum, at most LATTICE_CHANCE); the fit records its ``subharmonic`` q."""
+    for q in range(1, LATTICE_SUBHARMONICS + 1):
+        fit = lattice(lines, omega / q, resolution, max_den, bound=LATTICE_CHANCE / q)
+        if fit is not None:
+            return {**fit, "chance": fit["chance"] * q, "subharmonic": q}
+    return None
+
+
+def off_lattice(x: np.ndarray, dt: float, bases: Sequence[float],
+                order: int = LATTICE_ORDER) -> tuple[float, float]:
+    """(the fraction of x's Hann power spectrum, DC left out, farther than LATTICE_LOBE bins
+    from every |m f1 + n f2| with |n| <= order, the fraction of the bins that far): a
+    2-torus has all its power on its lattice, a chaotic motion a continuum beside its lines."""
+    omega, power = hann_power(x, dt)
+    power[0] = 0.0
+    f1, f2 = (float(b) for b in bases)
+    width = LATTICE_LOBE * (omega[1] - omega[0])
+    near = np.zeros(omega.size, bool)
+    for n in range(-order, order + 1):
+        m = np.arange(math.floor((-omega[-1] - n * f2) / f1) - 1,
+                      math.ceil((omega[-1] - n * f2) / f1) + 2)
+        for f in np.abs(m * f1 + n * f2):
+            if f <= omega[-1] + width:
+                lo, hi = np.searchsorted(omega, [f - width, f + width])
+                near[lo:hi] = True
+    total = float(power.sum())
+    off = float(power[~near].sum() / total) if total > 0 else 0.0
+    return off, float(1.0 - near.mean())
 
 
 def _lattice_fit(freqs: np.ndarray, f1: float, f2: float, combos, tol: float) -> dict | None:
@@ -210,9 +256,22 @@ def classify(samples: np.ndarray, signal: np.ndarray, dt: float, omega: float | 
     torus = None
     if lines and not comm:  # the lines of a 2-torus: a lattice of two bases (more lines)
         many = spectral_lines(x, dt, count=LATTICE_LINES)
-        torus = lattice(many, base, res, max_period)
-        evidence["spectrum"]["lattice"] = (torus if torus is not None else
-                                           "none: the lines are no lattice of two bases")
+        torus = (forced_lattice(many, base, res, max_period) if omega else
+                 lattice(many, base, res, max_period))
+        if torus is not None:  # its lines fit: is all of the power on the lattice?
+            off, free = off_lattice(x, dt, torus["bases"])
+            torus.update(off_lattice=off, free_bins=free)
+            if off > LATTICE_OFF or free < 1.0 - LATTICE_COVER:
+                why = (f"{off:.2g} of the power lies off their lattice (more than "
+                       f"{LATTICE_OFF:g}: a continuum beside the lines, as of chaos)"
+                       if off > LATTICE_OFF else f"their lattice's lobes cover {1 - free:.2g} "
+                       f"of the bins (more than {LATTICE_COVER:g}: no test of a continuum)")
+                evidence["spectrum"]["lattice"] = (
+                    f"none: the lines fit the bases {torus['bases'][0]:.4g} and "
+                    f"{torus['bases'][1]:.4g}, but {why}")
+                torus = None
+        evidence["spectrum"].setdefault("lattice", torus if torus is not None else
+                                        "none: the lines are no lattice of two bases")
     n, errors = recurrence(s, max_period, recur * max(p2p, STATIC_AMPLITUDE))
     points = [] if n is None else s.reshape(len(s), -1)[-n:].tolist()
     spread = None if n is None else errors[n - 1]
@@ -246,7 +305,9 @@ def classify(samples: np.ndarray, signal: np.ndarray, dt: float, omega: float | 
         f1, f2 = torus["bases"]
         return {"class": "quasi-periodic", "reason": "no recurrence up to period "
                 f"{max_period}; every spectral line is a combination m f1 + n f2 of the "
-                f"incommensurate bases {f1:.4g} and {f2:.4g} (|m| + |n| <= {torus['order']}, "
+                f"incommensurate bases {f1:.4g}"
+                + (f" (omega / {torus['subharmonic']})" if torus.get("subharmonic", 1) > 1
+                   else "") + f" and {f2:.4g} (|m| + |n| <= {torus['order']}, "
                 f"within {torus['residual']:.2g} resolutions): a 2-torus, without the "
                 "exponent", **evidence}
     if sign is None and len(s) < 2 * max_period + 1:

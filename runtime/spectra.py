@@ -37,6 +37,12 @@ def _hann_fft(x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndar
     return 2.0 * np.pi * np.fft.rfftfreq(x.size, dt), np.fft.rfft((x - x.mean()) * win), win
 
 
+def hann_power(x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """(omega, Hann-windowed |FFT|^2 of x minus its mean) of samples x at step dt."""
+    omega, spectrum, _ = _hann_fft(x, dt)
+    return omega, np.abs(spectrum) ** 2
+
+
 def _refined(omega: np.ndarray, level: np.ndarray, k: int) -> float:
     """omega of bin k moved by the parabola through log(level) at bins k - 1, k, k + 1
     (a peak of the spectrum; at the last bin, or where the three are collinear: unmoved)."""

@@ -287,6 +287,8 @@ def _brief(value: float, info: dict) -> dict:
     if sp:
         out["lines"] = [round(float(f), 6) for f, _ in sp.get("lines", [])[:4]]
         out["commensurate"] = sp.get("commensurate")
+        if "lattice" in sp:  # the torus test's fit (bases, combinations, chance) or why none
+            out["lattice"] = sp["lattice"]
     ly = info.get("lyapunov")
     if ly:
         out["exponent"], out["half_width"] = ly["exponents"][0], ly["half_width"][0]

@@ -108,6 +108,51 @@ def test_a_two_torus_is_recognised_from_its_lines_without_the_exponent():
     assert "Lyapunov" in v["reason"]
 
 
+def test_a_torus_on_a_period_2_orbit_has_omega_over_2_for_its_first_base():
+    """A torus born on a period-2 orbit (the Fig. 8(c) tori near omega = 74): lines at
+    omega / 2, omega, 3 omega / 2 and the sidebands omega / 2 +- f2, omega - f2 (f2 / omega =
+    1 / sqrt(41)): no lattice on omega, one on omega / 2 (``subharmonic`` 2), its chance of
+    an accidental fit counted over both bases tried; quasi-periodic without the exponent,
+    and unresolved on the sample sequence of a record too short to resolve the sidebands."""
+    f2 = OMEGA / math.sqrt(41)
+    x = (np.sin(OMEGA / 2 * T) + 0.6 * np.sin(OMEGA * T) + 0.3 * np.sin(1.5 * OMEGA * T)
+         + 0.25 * np.sin((OMEGA / 2 - f2) * T) + 0.2 * np.sin((OMEGA / 2 + f2) * T)
+         + 0.15 * np.sin((OMEGA - f2) * T) + 0.1 * np.sin(f2 * T))
+    v = classify(x[::200], x, DT, OMEGA, None)
+    lat = v["spectrum"]["lattice"]
+    assert v["class"] == "quasi-periodic" and lat["subharmonic"] == 2, v["reason"]
+    assert lat["bases"][0] == OMEGA / 2 and "(omega / 2)" in v["reason"]
+    # f2 or omega / 2 - f2: either spans the same lattice with omega / 2
+    assert min(abs(lat["bases"][1] - f2), abs(lat["bases"][1] - (OMEGA / 2 - f2))) < (
+        0.05 * v["spectrum"]["resolution"])  # measured 0.011
+    assert lat["chance"] <= 0.05
+    assert any(m and n for m, n in lat["combinations"])  # sidebands, not two lone lines
+    short = x[: 200 * 12]  # 12 forcing periods: the resolution is omega / 12 > f2 / 2
+    assert classify(short[::200], short, DT, OMEGA, None)["class"] == "unresolved"
+
+
+def test_a_continuum_beside_the_lattice_is_no_torus():
+    """The lines of the period-2 torus above with a broadband part of 0.5 % of the power (a
+    chaotic motion near the torus: the Fig. 8(c) motion at omega = 65.5 left 0.4 % of its
+    power off its lattice, with an exponent of 0.56 +- 0.16): the lines still fit, but the
+    power off the lattice exceeds LATTICE_OFF, so the class is unresolved, the reason
+    naming it; the pure torus leaves under 1e-5 off its lattice."""
+    from ancfpipe.classify import LATTICE_OFF, off_lattice
+
+    f2 = OMEGA / math.sqrt(41)
+    x = (np.sin(OMEGA / 2 * T) + 0.6 * np.sin(OMEGA * T) + 0.3 * np.sin(1.5 * OMEGA * T)
+         + 0.25 * np.sin((OMEGA / 2 - f2) * T) + 0.2 * np.sin((OMEGA / 2 + f2) * T)
+         + 0.15 * np.sin((OMEGA - f2) * T) + 0.1 * np.sin(f2 * T)
+         + 0.05 * np.sin((1.5 * OMEGA + f2) * T))  # 8 lines: the strongest all on the lattice
+    assert off_lattice(x, DT, (OMEGA / 2, f2))[0] < 1e-5  # measured 5.2e-6: leakage
+    noise = np.random.default_rng(1).standard_normal(T.size)  # white: below every line
+    noise *= math.sqrt(0.005 * x.var() / noise.var())
+    v = classify((x + noise)[::200], x + noise, DT, OMEGA, None)
+    assert v["class"] == "unresolved", v["reason"]
+    assert "off their lattice" in v["spectrum"]["lattice"]
+    assert off_lattice(x + noise, DT, (OMEGA / 2, f2))[0] > LATTICE_OFF
+
+
 @pytest.mark.slow
 def test_the_fig13_response_is_quasi_periodic_without_the_exponent(tmp_path):
     """Issue 18: u = 8, d0 = 0.01, omega = 41.5 (runtime/scenes/fig13_quasiperiodic.toml,
