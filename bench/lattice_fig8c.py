@@ -38,11 +38,12 @@ def with_exponent(omega: float) -> str:
 
 def scene_text(samples: int | None, start: float | None, stop: float | None) -> str:
     """The shipped scene, with its samples and omega range replaced where given."""
-    text = SCENE.read_text(encoding="utf-8")
+    head, section = SCENE.read_text(encoding="utf-8").split("[analysis.bifurcation]")
     for key, value in (("samples", samples), ("start", start), ("stop", stop)):
-        if value is not None:
-            text = re.sub(rf"^{key} = .*$", f"{key} = {value!r}", text, count=1, flags=re.M)
-    return text
+        if value is not None:  # in the sweep's table ([geometry] has a start too)
+            section = re.sub(rf"^{key} = .*$", f"{key} = {value!r}", section, count=1,
+                             flags=re.M)
+    return head + "[analysis.bifurcation]" + section
 
 
 def main() -> None:
