@@ -66,7 +66,7 @@ def main() -> None:
         same += c["class"] == ref
         counts[(ref, c["class"])] = counts.get((ref, c["class"]), 0) + 1
         if c["class"] != ref or c["class"] == "quasi-periodic":
-            lat = (c.get("spectrum") or {}).get("lattice")
+            lat = c.get("lattice")  # the brief of a sweep class (analyses.bifurcation)
             brief = lat if not isinstance(lat, dict) else (
                 f"bases {lat['bases'][0]:.4g} (omega / {lat.get('subharmonic', 1)}), "
                 f"{lat['bases'][1]:.4g}; order {lat['order']}; chance {lat['chance']:.2g}")
