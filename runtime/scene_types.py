@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import KW_ONLY, dataclass, replace
+from dataclasses import KW_ONLY, dataclass, fields, replace
 from typing import Union
 
 import numpy as np
@@ -152,7 +152,32 @@ class ResponseAnalysis:
 
 
 @dataclass(frozen=True)
-class BifurcationAnalysis:
+class PointSettings:
+    """How one value of a sweep is computed (BifurcationAnalysis' and AtlasAnalysis'
+    per-point settings, keyword-only; defaults.ATLAS_POINT_KEYS names them; their meaning
+    is in BifurcationAnalysis' attributes). ``sampling``, whose default depends on the
+    scene's excitation, has none.
+    """
+
+    _: KW_ONLY
+    samples: int = D.SWEEP_SAMPLES
+    t_transient: float = D.SWEEP_T_TRANSIENT
+    periods: int = D.SWEEP_PERIODS
+    t_record: float = D.SWEEP_T_RECORD
+    sampling: str
+    warm_start: bool = D.WARM_START
+    record: str = D.RECORD
+    perturb_tip: tuple[float, float] | None = None
+    lyapunov: bool = D.LYAPUNOV
+    lyapunov_time: float = D.LYAPUNOV_TIME
+
+
+if tuple(f.name for f in fields(PointSettings)) != D.ATLAS_POINT_KEYS:
+    raise ValueError("scene_types.PointSettings and defaults.ATLAS_POINT_KEYS differ")
+
+
+@dataclass(frozen=True)
+class BifurcationAnalysis(PointSettings):
     """Sweep of omega or u; the steady motion is sampled at every value.
 
     Attributes:
@@ -182,16 +207,6 @@ class BifurcationAnalysis:
     stop: float
     step: float
     _: KW_ONLY
-    samples: int = D.SWEEP_SAMPLES
-    t_transient: float = D.SWEEP_T_TRANSIENT
-    periods: int = D.SWEEP_PERIODS
-    t_record: float = D.SWEEP_T_RECORD
-    sampling: str
-    warm_start: bool = D.WARM_START
-    record: str = D.RECORD
-    perturb_tip: tuple[float, float] | None = None
-    lyapunov: bool = D.LYAPUNOV
-    lyapunov_time: float = D.LYAPUNOV_TIME
     poincare_at: tuple[float, ...] = ()
 
     def values(self) -> np.ndarray:
@@ -267,7 +282,7 @@ if tuple(ATLAS_AXES) != D.ATLAS_PARAMETERS:
 
 
 @dataclass(frozen=True)
-class AtlasAnalysis:
+class AtlasAnalysis(PointSettings):
     """A two-parameter atlas: a grid of x (inner) by y (outer) values, each point a sweep
     point of [analysis.bifurcation] (classified, sampled), each row warm-started along x.
 
@@ -276,7 +291,7 @@ class AtlasAnalysis:
         x_start, x_stop, x_step: The x values (as BifurcationAnalysis.values: stop included).
         y_start, y_stop, y_step: The y values, likewise.
 
-    The per-point settings after them are BifurcationAnalysis's, with its defaults.
+    The per-point settings are PointSettings', as BifurcationAnalysis' (keyword-only).
     """
 
     x: str
@@ -287,17 +302,6 @@ class AtlasAnalysis:
     y_start: float
     y_stop: float
     y_step: float
-    _: KW_ONLY
-    samples: int = D.SWEEP_SAMPLES
-    t_transient: float = D.SWEEP_T_TRANSIENT
-    periods: int = D.SWEEP_PERIODS
-    t_record: float = D.SWEEP_T_RECORD
-    sampling: str
-    warm_start: bool = D.WARM_START
-    record: str = D.RECORD
-    perturb_tip: tuple[float, float] | None = None
-    lyapunov: bool = D.LYAPUNOV
-    lyapunov_time: float = D.LYAPUNOV_TIME
 
     def x_values(self) -> np.ndarray:
         """The x values, x_start .. x_stop (stop included, as BifurcationAnalysis.values)."""
