@@ -94,6 +94,7 @@ def main() -> int:
     model = Model(paper_l_pipe(4), (Support(0, "clamped"),), Parameters(beta=0.5, Pi0=1e4),
                   flow=True)
     q = statics.continuation(model, [8.0]).q[0][model.free]
+    model = model.at(u=8.0)  # the state is the u = 8 equilibrium's
     y = np.r_[dynamics.tip_perturbation(model, q, (0.0, 1e-2)), np.zeros(model.n_free)]
     compiled = model.first_order()
     baseline = numpy_rhs(model)

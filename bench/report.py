@@ -86,8 +86,7 @@ def equilibrium(model: Model, u: float) -> np.ndarray:
     """The static equilibrium at u (free coordinates), continued from u = 0."""
     n_el = model.pipe.n_elements
     q = statics.continuation(model, [u], tol=newton_tol(n_el, model.params.Pi0)).q[0]
-    model = model.at(u=u)
-    return q[model.free]
+    return q[model.free]  # of model.at(u=u): the caller runs that model
 
 
 def fmt(x, digits: int = 3) -> str:
@@ -181,7 +180,7 @@ def spatial_quantities(per: int, u_max: float = 9.0) -> dict:
     w0 = eigen.spectrum(m, m.q0[m.free]).w
     out["w u=0"] = (w0, time.perf_counter() - t0)
     t0 = time.perf_counter()
-    w5 = eigen.spectrum(m, equilibrium(m, 5.0)).w
+    w5 = eigen.spectrum(m.at(u=5.0), equilibrium(m, 5.0)).w
     out["w u=5"] = (w5, time.perf_counter() - t0)
     return out
 
@@ -810,6 +809,7 @@ def make_cases(quick: bool) -> list[Case]:
     # (a) the flutter limit cycle at u = 8
     m = l_model(per)
     q = equilibrium(m, 8.0)
+    m = m.at(u=8.0)
     y0 = np.concatenate([dynamics.tip_perturbation(m, q, (0.0, 1e-3)), np.zeros(m.n_free)])
     t_end, rec = (30.0, 20.0) if quick else (50.0, 30.0)
     cases.append(Case(
@@ -823,6 +823,7 @@ def make_cases(quick: bool) -> list[Case]:
     T = 2 * math.pi / 17.5
     m = l_model(per, d0=0.01, omega=17.5)
     q = equilibrium(m, 5.0)
+    m = m.at(u=5.0)
     t_end, rec = (20.0, 12.0) if quick else (30.0, 20.0)
     cases.append(Case(
         "forced", f"(b) forced, u = 5, d0 = 0.01, omega = 17.5, t = 0..{t_end:g}",
@@ -836,6 +837,7 @@ def make_cases(quick: bool) -> list[Case]:
     T = 2 * math.pi / 70.5
     m = l_model(per, d0=0.05, omega=70.5)
     q = equilibrium(m, 5.0)
+    m = m.at(u=5.0)
     probe = round(5.0 / (T / 8)) * (T / 8)
     cases.append(Case(
         "chaotic", "(c) chaotic, u = 5, d0 = 0.05, omega = 70.5, t = 0..12",
@@ -1240,6 +1242,7 @@ def stiff_section(quick: bool) -> dict:
                 default_statics = "fails: " + str(err).split(":")[0]
             m = l_model(per, Pi0=Pi0)
             q = equilibrium(m, 5.0)
+            m = m.at(u=5.0)
             spec = eigen.spectrum(m, q)
             pred = timestep.rk4_step_limit(spec.lam)
             (lo, hi), wall = timed(rk4_measured_limit, m, q, pred)
@@ -1250,6 +1253,7 @@ def stiff_section(quick: bool) -> dict:
             # one fixed accuracy on a forced run (t = 0..1), reference: HHT a = 0 Richardson
             mf = l_model(per, Pi0=Pi0, d0=0.01, omega=17.5)
             qf = equilibrium(mf, 5.0)
+            mf = mf.at(u=5.0)
             case = Case("stiff", label, mf, np.concatenate([qf, np.zeros(mf.n_free)]), t_end,
                         (0.0, t_end), T / 8, 4, T, (), lambda x: x, ())
             case.limit = timestep.rk4_step_limit(eigen.spectrum(mf, qf).lam)
