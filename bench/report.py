@@ -1190,7 +1190,7 @@ def rk4_measured_limit(model: Model, q_eq: np.ndarray, guess: float, steps: int 
 
     Returns (lo, hi): the largest stable and the smallest unstable step found."""
     n = model.n_free
-    q_eq, _, _ = statics.newton(model, q_eq, tol=0.0, max_iter=3, raise_on_fail=False)
+    q_eq, _, _ = statics.newton(model, q_eq, tol=1e-300, max_iter=3, raise_on_fail=False)
     rng = np.random.default_rng(8)
     y0 = np.concatenate([q_eq + 1e-7 * rng.standard_normal(n), np.zeros(n)])
     rhs = model.first_order()
