@@ -17,23 +17,14 @@ import pytest
 from ancfpipe import cluster
 from ancfpipe import pool as pools
 from ancfpipe.cli import main
-from cases import COARSE_L_GEOMETRY
+from cases import forced_l_pipe
 
 # A coarse L-pipe (2 + 2 + 2 elements), forced, six values of omega: two chunks of three
 # points, about a second each, so that a worker can be killed with its chunk part-done.
 SCENE = """
 title = "dask test"
 
-""" + COARSE_L_GEOMETRY + """
-[parameters]
-beta = 0.5
-Pi0 = 1e4
-u = 5.0
-
-[excitation]
-d0 = 0.01
-omega = 20.0
-
+""" + forced_l_pipe(2, 0.01, 20.0) + """
 [analysis.bifurcation]
 parameter = "omega"
 start = 20.0

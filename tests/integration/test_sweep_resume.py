@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from cases import COARSE_L_GEOMETRY
+from cases import forced_l_pipe
 
 # A coarse L-pipe (2 + 2 + 2 elements), forced, three values of omega per worker (one chunk
 # each), each point about a second: killed after the first point, two per chunk remain.
@@ -20,16 +20,7 @@ VALUES = 3 * max(2, os.cpu_count() or 1)
 SCENE = """
 title = "resume test"
 
-""" + COARSE_L_GEOMETRY + """
-[parameters]
-beta = 0.5
-Pi0 = 1e4
-u = 5.0
-
-[excitation]
-d0 = 0.01
-omega = 20.0
-
+""" + forced_l_pipe(2, 0.01, 20.0) + """
 [analysis.bifurcation]
 parameter = "omega"
 start = 20.0
